@@ -1,0 +1,68 @@
+cmake_minimum_required(VERSION 3.25)
+project(greenmps VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(GREENMPS_WERROR "Treat warnings as errors" ON)
+option(GREENMPS_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(GTest REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+# GCC 12 reports false -Wrestrict/-Wmaybe-uninitialized inside libstdc++ string code at -O3
+# (GCC bugs 105329, 105562); they are not about our code.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(-Wno-restrict -Wno-maybe-uninitialized)
+endif()
+if(GREENMPS_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(GREENMPS_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Version and git commit, baked in for provenance.json.
+execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE GREENMPS_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT GREENMPS_GIT_COMMIT)
+  set(GREENMPS_GIT_COMMIT "unknown")
+endif()
+configure_file(src/version.hpp.in ${CMAKE_BINARY_DIR}/generated/version.hpp @ONLY)
+
+# The one core library: the app, every test and every benchmark link it.
+add_library(greenmps_core
+  src/case_loader.cpp
+  src/case_writer.cpp
+  src/toml_reader.cpp
+  src/geometry.cpp
+  src/kernel.cpp
+  src/neighbors.cpp
+  src/ppe.cpp
+  src/solver.cpp
+  src/probes.cpp
+  src/output.cpp
+  src/run.cpp
+)
+target_include_directories(greenmps_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(greenmps_core PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+# Eigen is a system header: keep its warnings out of -Werror.
+get_target_property(_eigen_inc Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+target_include_directories(greenmps_core SYSTEM PUBLIC ${_eigen_inc})
+
+add_executable(greenmps apps/main.cpp)
+target_link_libraries(greenmps PRIVATE greenmps_core CLI11::CLI11)
+
+enable_testing()
+add_subdirectory(tests)

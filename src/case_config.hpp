@@ -1,0 +1,129 @@
+// The case as plain data: what a case file says, with defaults filled in.
+// Loaded and validated by case_loader; every other module reads only this.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace greenmps {
+
+using Point2 = std::array<double, 2>;
+
+/// A closed region of the plane. Exactly one of the three forms is used:
+///  - "box":     axis-aligned rectangle [min, max];
+///  - "polygon": simple polygon through `points` (closed implicitly);
+///  - "tank":    the walls around an open-top rectangular tank whose *interior* is
+///               [min, max]: solid left of min.x, right of max.x and below min.y, up to max.y.
+struct Shape {
+  std::string kind;  // "box" | "polygon" | "tank"
+  Point2 min{0.0, 0.0};
+  Point2 max{0.0, 0.0};
+  std::vector<Point2> points;
+  int line = 0;  // line in the case file, for error messages
+};
+
+/// A region filled with fluid particles at t = 0.
+struct FluidRegion {
+  std::string name;
+  Shape shape;
+  Point2 velocity{0.0, 0.0};  // initial velocity [m/s]
+  int line = 0;
+};
+
+/// A named rigid body made of wall + dummy particle layers (fixed in space).
+struct Body {
+  std::string name;
+  std::vector<Shape> shapes;  // union of shapes
+  int line = 0;
+};
+
+/// A measurement sampled every output interval into series/<name>.csv.
+struct ProbeConfig {
+  std::string name;
+  /// "force" (on `body`, optionally only its particles inside `region`),
+  /// "pressure" (at `point`), "elevation" (free surface on the vertical line x = `x`),
+  /// "volume" (fluid inside `region`), "front" (largest fluid x, the surge front).
+  std::string type;
+  std::string body;             // force
+  bool has_region = false;      // force, volume
+  Point2 region_min{0.0, 0.0};  // force, volume
+  Point2 region_max{0.0, 0.0};
+  Point2 point{0.0, 0.0};       // pressure
+  std::string from = "all";     // pressure: which particles are averaged: "fluid" | "wall" | "all"
+  double radius = 2.1;          // pressure: averaging radius in units of l0
+  double x = 0.0;               // elevation: probe line
+  double width = 1.0;           // elevation: half-width of the strip around x, in units of l0
+  int line = 0;
+};
+
+struct ParticlesConfig {
+  double spacing = 0.0;  // l0 [m], required
+  int wall_layers = 3;   // wall layer + dummy layers (paper: 3)
+};
+
+struct TimeConfig {
+  double step = 0.0;                 // Δt [s], required
+  double end = 0.0;                  // [s], required
+  double output_interval = 1.0e-3;   // series sampling [s]
+  double snapshot_interval = 0.05;   // VTU snapshots [s]; 0 = none
+  double courant_max = 0.2;          // C = max|u| Δt / l0
+  std::string courant_action = "warn";  // "warn" | "adapt" | "stop"
+  double step_min = 1.0e-7;          // smallest Δt "adapt" may use [s]
+};
+
+struct PhysicsConfig {
+  double density = 1001.0;              // ρ [kg/m³]
+  double kinematic_viscosity = 1.0e-6;  // ν [m²/s]
+  Point2 gravity{0.0, -9.81};           // g [m/s²]
+};
+
+/// The numerical method (SPEC §2). Every choice the paper leaves open is a named option.
+struct MethodConfig {
+  double re_small = 2.1;  // r_e for pnd, gradient, divergence, free surface [l0]
+  double re_large = 4.0;  // r_e for the Laplacian (PPE, viscosity) [l0]
+  std::string pressure_gradient = "min";  // "difference" | "min" | "sum"
+  std::string source_pnd = "start";       // pnd in the TCPI source: "start" | "predicted"
+  std::string source_velocity = "predicted";  // u in the TCPI source: "predicted" (u*) | "start"
+  double compressibility = 1.0e-8;  // α_c [m s²/kg]
+  double disturbance_speed = 1.0;   // C_s [m/s]
+  double surface_beta = 0.98;       // NPCD pnd threshold β
+  double surface_delta = 0.2;       // NPCD centroid threshold δ [l0]
+  std::string dummy_in_gradient = "exclude";  // "exclude" | "include" (dummy P = 0)
+  std::string collision = "none";   // "none" | "koshizuka"
+  double collision_distance = 0.5;  // [l0]
+  double collision_restitution = 0.2;
+  double ppe_tolerance = 1.0e-8;  // relative residual ‖r‖/‖b‖
+  int ppe_max_iterations = 2000;
+  std::string ppe_preconditioner = "jacobi";  // "jacobi" | "none"
+  double neighbor_skin = 0.3;  // Verlet skin [l0]
+};
+
+struct DomainConfig {
+  bool has_bounds = false;  // when false: the bounding box of all bodies and fluid, padded
+  Point2 min{0.0, 0.0};
+  Point2 max{0.0, 0.0};
+  double max_outside_fraction = 0.01;  // stop when more fluid than this has left the domain
+};
+
+struct OutputConfig {
+  bool vtk = true;
+  bool log_every_step = true;
+};
+
+struct CaseConfig {
+  std::string source_file;  // path the case was read from
+  std::string name;         // [case] name, also the default run folder name
+  std::string description;
+  ParticlesConfig particles;
+  TimeConfig time;
+  PhysicsConfig physics;
+  MethodConfig method;
+  DomainConfig domain;
+  OutputConfig output;
+  std::vector<FluidRegion> fluids;
+  std::vector<Body> bodies;
+  std::vector<ProbeConfig> probes;
+};
+
+}  // namespace greenmps

@@ -1,0 +1,524 @@
+// Case files: TOML text (plus --set overrides) to a validated CaseConfig, and back.
+// The schema and every key's meaning, unit, default and range are in docs/case-format.md.
+#include "case_loader.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+
+#include "toml_reader.hpp"
+
+namespace greenmps {
+
+CaseError::CaseError(const std::string& file, int line, const std::string& message)
+    : std::runtime_error(file + ":" + std::to_string(line) + ": " + message),
+      file_(file),
+      line_(line),
+      message_(message) {}
+
+namespace {
+
+using toml_reader::atLeast;
+using toml_reader::formatNumber;
+using toml_reader::formatPoint;
+using toml_reader::greaterThan;
+using toml_reader::in;
+using toml_reader::Origins;
+using toml_reader::Range;
+using toml_reader::TableReader;
+
+constexpr std::uintmax_t kMaxCaseBytes = std::uintmax_t{16} << 20;
+constexpr double kGeometryTolerance = 1e-12;  // [m], for "inside the tank/domain"
+
+std::string inQuotes(std::string_view s) {
+  return "\"" + std::string(s) + "\"";
+}
+
+/// Names that become file or folder names: [A-Za-z0-9_.-]+.
+bool isFileName(std::string_view s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+           c == '.' || c == '-';
+  });
+}
+
+std::string readName(const TableReader& r, bool file_name) {
+  std::string name = r.requiredString("name");
+  if (name.empty()) r.fail("name", r.path("name") + " must not be empty");
+  if (file_name && !isFileName(name)) {
+    r.fail("name", r.path("name") + " = " + inQuotes(name) +
+                       " may hold only letters, digits and _ . - (it becomes a file name)");
+  }
+  return name;
+}
+
+// ---- geometry -----------------------------------------------------------------------------
+
+struct Bounds {
+  Point2 min;
+  Point2 max;
+};
+
+Bounds boundsOf(const Shape& s) {
+  if (s.kind != "polygon") return {s.min, s.max};
+  Bounds b{s.points.front(), s.points.front()};
+  for (const auto& p : s.points) {
+    for (int d = 0; d < 2; ++d) {
+      b.min[d] = std::min(b.min[d], p[d]);
+      b.max[d] = std::max(b.max[d], p[d]);
+    }
+  }
+  return b;
+}
+
+bool contains(const Bounds& outer, const Bounds& inner) {
+  for (int d = 0; d < 2; ++d) {
+    if (inner.min[d] < outer.min[d] - kGeometryTolerance) return false;
+    if (inner.max[d] > outer.max[d] + kGeometryTolerance) return false;
+  }
+  return true;
+}
+
+/// "(x 0.00..0.60 vs 0.00..0.50)" for the first axis on which `inner` leaves `outer`, with
+/// as many decimals as it takes to show the difference.
+std::string describeExcess(const Bounds& inner, const Bounds& outer) {
+  int d = 0;
+  if (inner.min[0] >= outer.min[0] - kGeometryTolerance &&
+      inner.max[0] <= outer.max[0] + kGeometryTolerance) {
+    d = 1;
+  }
+  auto fixed = [](double v, int decimals) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+    return std::string(buf);
+  };
+  int decimals = 2;
+  while (decimals < 12 && fixed(inner.min[d], decimals) == fixed(outer.min[d], decimals) &&
+         fixed(inner.max[d], decimals) == fixed(outer.max[d], decimals)) {
+    ++decimals;
+  }
+  return std::string("(") + (d == 0 ? "x " : "y ") + fixed(inner.min[d], decimals) + ".." +
+         fixed(inner.max[d], decimals) + " vs " + fixed(outer.min[d], decimals) + ".." +
+         fixed(outer.max[d], decimals) + ")";
+}
+
+/// A rectangle {min = [x, y], max = [x, y]} with max > min: a box or a tank interior.
+Shape readRectangle(const TableReader& parent, std::string_view key) {
+  const TableReader r = parent.subTable(key);
+  r.expectKeys({"min", "max"});
+  Shape s;
+  s.kind = std::string(key);
+  s.min = r.requiredPoint("min");
+  s.max = r.requiredPoint("max");
+  s.line = r.line();
+  if (!(s.max[0] > s.min[0] && s.max[1] > s.min[1])) {
+    r.failHere(parent.path(key) + ": max " + formatPoint(s.max) + " must be > min " +
+               formatPoint(s.min) + " in both x and y");
+  }
+  return s;
+}
+
+Shape readPolygon(const TableReader& parent) {
+  const toml::node& node = parent.required("polygon");
+  const std::string path = parent.path("polygon");
+  const Origins& origins = parent.origins();
+  const auto* a = node.as_array();
+  if (!a)
+    origins.fail(&node,
+                 path + " must be an array of [x, y] points, got " + toml_reader::typeName(node));
+  Shape s;
+  s.kind = "polygon";
+  s.line = origins.lineOf(&node);
+  for (std::size_t i = 0; i < a->size(); ++i) {
+    s.points.push_back(
+        toml_reader::toPoint(*a->get(i), path + "[" + std::to_string(i) + "]", origins));
+  }
+  if (s.points.size() < 3) {
+    origins.fail(&node,
+                 path + " must have at least 3 points, got " + std::to_string(s.points.size()));
+  }
+  // Shoelace area, against the bounding box so that the test is scale-free.
+  double twice_area = 0.0;
+  for (std::size_t i = 0; i < s.points.size(); ++i) {
+    const Point2& p = s.points[i];
+    const Point2& q = s.points[(i + 1) % s.points.size()];
+    twice_area += p[0] * q[1] - q[0] * p[1];
+  }
+  const Bounds b = boundsOf(s);
+  const double box_area = (b.max[0] - b.min[0]) * (b.max[1] - b.min[1]);
+  if (!(std::abs(twice_area) > 1e-12 * box_area) || box_area == 0.0) {
+    origins.fail(&node, path + " has zero area");
+  }
+  return s;
+}
+
+Shape readShape(const TableReader& parent, std::string_view kind) {
+  return kind == "polygon" ? readPolygon(parent) : readRectangle(parent, kind);
+}
+
+/// The shape keys among `kinds` present in `r`, in document order.
+std::vector<std::string_view> presentShapeKeys(const TableReader& r,
+                                               const std::vector<std::string_view>& kinds) {
+  std::vector<std::string_view> present;
+  for (const auto k : kinds) {
+    if (r.has(k)) present.push_back(k);
+  }
+  auto position = [&](std::string_view k) {
+    const auto& src = r.get(k)->source().begin;
+    return std::make_pair(src.line, src.column);
+  };
+  std::stable_sort(present.begin(), present.end(),
+                   [&](auto a, auto b) { return position(a) < position(b); });
+  return present;
+}
+
+// ---- sections -----------------------------------------------------------------------------
+
+void readCaseTable(const TableReader& top, CaseConfig& c) {
+  const TableReader r = top.subTable("case");
+  r.expectKeys({"name", "description"});
+  c.name = readName(r, true);
+  c.description = r.string("description", "");
+}
+
+void readParticles(const TableReader& top, ParticlesConfig& p) {
+  const TableReader r = top.subTable("particles");
+  r.expectKeys({"spacing", "wall_layers"});
+  p.spacing = r.requiredNumber("spacing", in(0.0, 1.0, "(]"));
+  p.wall_layers = r.integer("wall_layers", p.wall_layers, 1, 6);
+}
+
+void readTime(const TableReader& top, TimeConfig& t) {
+  const TableReader r = top.subTable("time");
+  r.expectKeys({"step", "end", "output_interval", "snapshot_interval", "courant_max",
+                "courant_action", "step_min"});
+  t.step = r.requiredNumber("step", greaterThan(0.0));
+  Range end_range = atLeast(t.step);
+  end_range.lo_name = "time.step";
+  t.end = r.requiredNumber("end", end_range);
+  t.output_interval = r.number("output_interval", t.output_interval, greaterThan(0.0));
+  t.snapshot_interval = r.number("snapshot_interval", t.snapshot_interval, atLeast(0.0));
+  t.courant_max = r.number("courant_max", t.courant_max, in(0.0, 1.0, "(]"));
+  t.courant_action = r.choice("courant_action", t.courant_action, {"warn", "adapt", "stop"});
+  Range step_min_range = in(0.0, t.step, "(]");
+  step_min_range.hi_name = "time.step";
+  t.step_min = r.number("step_min", std::min(t.step_min, t.step), step_min_range);
+}
+
+void readPhysics(const TableReader& top, PhysicsConfig& p) {
+  const TableReader r = top.subTable("physics");
+  r.expectKeys({"density", "kinematic_viscosity", "gravity"});
+  p.density = r.number("density", p.density, greaterThan(0.0));
+  p.kinematic_viscosity = r.number("kinematic_viscosity", p.kinematic_viscosity, atLeast(0.0));
+  p.gravity = r.point("gravity", p.gravity);
+}
+
+void readMethod(const TableReader& top, MethodConfig& m) {
+  const TableReader r = top.subTable("method");
+  r.expectKeys({"re_small", "re_large", "pressure_gradient", "source_pnd", "source_velocity",
+                "compressibility", "disturbance_speed", "surface_beta", "surface_delta",
+                "dummy_in_gradient", "collision", "collision_distance", "collision_restitution",
+                "ppe_tolerance", "ppe_max_iterations", "ppe_preconditioner", "neighbor_skin"});
+  m.re_small = r.number("re_small", m.re_small, in(1.5, 5.0, "[]"));
+  Range re_large_range = in(m.re_small, 6.0, "[]");
+  re_large_range.lo_name = "method.re_small";
+  m.re_large = r.number("re_large", std::max(m.re_large, m.re_small), re_large_range);
+  m.pressure_gradient =
+      r.choice("pressure_gradient", m.pressure_gradient, {"difference", "min", "sum"});
+  m.source_pnd = r.choice("source_pnd", m.source_pnd, {"start", "predicted"});
+  m.source_velocity = r.choice("source_velocity", m.source_velocity, {"predicted", "start"});
+  m.compressibility = r.number("compressibility", m.compressibility, atLeast(0.0));
+  m.disturbance_speed = r.number("disturbance_speed", m.disturbance_speed, greaterThan(0.0));
+  m.surface_beta = r.number("surface_beta", m.surface_beta, in(0.0, 1.0, "()"));
+  m.surface_delta = r.number("surface_delta", m.surface_delta, atLeast(0.0));
+  m.dummy_in_gradient = r.choice("dummy_in_gradient", m.dummy_in_gradient, {"exclude", "include"});
+  m.collision = r.choice("collision", m.collision, {"none", "koshizuka"});
+  m.collision_distance = r.number("collision_distance", m.collision_distance, in(0.0, 1.0, "()"));
+  m.collision_restitution =
+      r.number("collision_restitution", m.collision_restitution, in(0.0, 1.0, "[]"));
+  m.ppe_tolerance = r.number("ppe_tolerance", m.ppe_tolerance, in(0.0, 1e-2, "(]"));
+  m.ppe_max_iterations =
+      r.integer("ppe_max_iterations", m.ppe_max_iterations, 1, std::numeric_limits<int>::max());
+  m.ppe_preconditioner = r.choice("ppe_preconditioner", m.ppe_preconditioner, {"jacobi", "none"});
+  m.neighbor_skin = r.number("neighbor_skin", m.neighbor_skin, in(0.0, 2.0, "[]"));
+}
+
+void readDomain(const TableReader& top, DomainConfig& d) {
+  const TableReader r = top.subTable("domain");
+  r.expectKeys({"min", "max", "max_outside_fraction"});
+  if (r.has("min") != r.has("max")) {
+    r.fail(r.has("min") ? "min" : "max", "domain.min and domain.max must be given together");
+  }
+  d.has_bounds = r.has("min");
+  if (d.has_bounds) {
+    d.min = r.requiredPoint("min");
+    d.max = r.requiredPoint("max");
+    if (!(d.max[0] > d.min[0] && d.max[1] > d.min[1])) {
+      r.fail("max", "domain.max " + formatPoint(d.max) + " must be > domain.min " +
+                        formatPoint(d.min) + " in both x and y");
+    }
+  }
+  d.max_outside_fraction =
+      r.number("max_outside_fraction", d.max_outside_fraction, in(0.0, 1.0, "[]"));
+}
+
+void readOutput(const TableReader& top, OutputConfig& o) {
+  const TableReader r = top.subTable("output");
+  r.expectKeys({"vtk", "log_every_step"});
+  o.vtk = r.boolean("vtk", o.vtk);
+  o.log_every_step = r.boolean("log_every_step", o.log_every_step);
+}
+
+/// Fails when `name` was already used by an earlier element of the same array.
+void checkUnique(const TableReader& r, const std::string& name, const std::string& what,
+                 std::vector<std::pair<std::string, int>>& seen) {
+  for (const auto& [other, line] : seen) {
+    if (other == name) {
+      r.fail("name", what + " name " + inQuotes(name) + " is used twice (first at line " +
+                         std::to_string(line) + ")");
+    }
+  }
+  seen.emplace_back(name, r.line());
+}
+
+FluidRegion readFluid(const TableReader& r) {
+  r.expectKeys({"name", "velocity", "box", "polygon"}, [](std::string_view key) {
+    return key == "tank" || key == "shapes" ? "a fluid region is exactly one box or polygon" : "";
+  });
+  FluidRegion f;
+  f.name = readName(r, false);
+  f.line = r.line();
+  f.velocity = r.point("velocity", f.velocity);
+  const auto keys = presentShapeKeys(r, {"box", "polygon"});
+  if (keys.empty()) r.failHere("fluid " + inQuotes(f.name) + " has no shape: give box or polygon");
+  if (keys.size() > 1) {
+    r.fail(keys[1], "fluid " + inQuotes(f.name) + " has both box and polygon: give exactly one");
+  }
+  f.shape = readShape(r, keys[0]);
+  return f;
+}
+
+Body readBody(const TableReader& r) {
+  static const std::vector<std::string_view> kinds = {"box", "tank", "polygon"};
+  r.expectKeys({"name", "box", "tank", "polygon", "shapes"});
+  Body b;
+  b.name = readName(r, false);
+  b.line = r.line();
+  for (const auto k : presentShapeKeys(r, kinds)) b.shapes.push_back(readShape(r, k));
+  for (const TableReader& s : r.tableArray("shapes")) {
+    s.expectKeys(kinds);
+    const auto keys = presentShapeKeys(s, kinds);
+    if (keys.size() != 1)
+      s.failHere(s.tablePath() + " must hold exactly one of box, tank, polygon");
+    b.shapes.push_back(readShape(s, keys[0]));
+  }
+  if (b.shapes.empty()) {
+    r.failHere("body " + inQuotes(b.name) + " has no shape: give box, tank, polygon or shapes");
+  }
+  return b;
+}
+
+void readRegion(const TableReader& r, ProbeConfig& p) {
+  const TableReader region = r.subTable("region");
+  region.expectKeys({"min", "max"});
+  p.has_region = true;
+  p.region_min = region.requiredPoint("min");
+  p.region_max = region.requiredPoint("max");
+}
+
+ProbeConfig readProbe(const TableReader& r) {
+  static const std::vector<std::pair<std::string_view, std::vector<std::string_view>>> by_type = {
+      {"force", {"body", "region"}},
+      {"pressure", {"point", "from", "radius"}},
+      {"elevation", {"x", "width"}},
+      {"volume", {"region"}},
+      {"front", {}}};
+  ProbeConfig p;
+  r.required("type");
+  p.type = r.choice("type", "", {"force", "pressure", "elevation", "volume", "front"});
+  std::vector<std::string_view> known = {"name", "type"};
+  for (const auto& [type, keys] : by_type) {
+    if (type == p.type) known.insert(known.end(), keys.begin(), keys.end());
+  }
+  r.expectKeys(known, [&](std::string_view key) {
+    std::string users;
+    for (const auto& [type, keys] : by_type) {
+      if (std::find(keys.begin(), keys.end(), key) != keys.end()) {
+        users += (users.empty() ? "" : ", ") + inQuotes(type);
+      }
+    }
+    return users.empty() ? users : "used by type " + users + ", not " + inQuotes(p.type);
+  });
+  p.name = readName(r, true);
+  p.line = r.line();
+  if (p.type == "force") {
+    p.body = r.requiredString("body");
+    if (r.has("region")) readRegion(r, p);
+  } else if (p.type == "pressure") {
+    p.point = r.requiredPoint("point");
+    p.from = r.choice("from", p.from, {"fluid", "wall", "all"});
+    p.radius = r.number("radius", p.radius, greaterThan(0.0));
+  } else if (p.type == "elevation") {
+    p.x = r.requiredNumber("x");
+    p.width = r.number("width", p.width, greaterThan(0.0));
+  } else if (p.type == "volume") {
+    r.required("region");
+    readRegion(r, p);
+  }
+  return p;
+}
+
+// ---- cross-checks -------------------------------------------------------------------------
+
+/// Fluid inside the domain and, when there are tanks, inside one tank interior; force probes
+/// on existing bodies. `fluid_nodes` and `probes` carry where to report.
+void checkGeometry(const CaseConfig& c, const std::vector<TableReader>& fluid_tables,
+                   const std::vector<TableReader>& probe_tables) {
+  std::vector<std::pair<const Body*, Bounds>> tanks;
+  for (const Body& b : c.bodies) {
+    for (const Shape& s : b.shapes) {
+      if (s.kind == "tank") tanks.emplace_back(&b, Bounds{s.min, s.max});
+    }
+  }
+  for (std::size_t i = 0; i < c.fluids.size(); ++i) {
+    const FluidRegion& f = c.fluids[i];
+    const TableReader& r = fluid_tables[i];
+    const std::string_view shape_key = f.shape.kind;
+    const Bounds fb = boundsOf(f.shape);
+    if (c.domain.has_bounds) {
+      const Bounds domain{c.domain.min, c.domain.max};
+      if (!contains(domain, fb)) {
+        r.fail(shape_key, "fluid " + inQuotes(f.name) + " extends outside the domain " +
+                              describeExcess(fb, domain));
+      }
+    }
+    if (tanks.empty()) continue;
+    // Report against the tank that overlaps the fluid most.
+    const std::pair<const Body*, Bounds>* nearest = nullptr;
+    double best_overlap = -1.0;
+    bool inside = false;
+    for (const auto& tank : tanks) {
+      if (contains(tank.second, fb)) inside = true;
+      double overlap = 1.0;
+      for (int d = 0; d < 2; ++d) {
+        overlap *= std::max(
+            0.0, std::min(fb.max[d], tank.second.max[d]) - std::max(fb.min[d], tank.second.min[d]));
+      }
+      if (overlap > best_overlap) {
+        best_overlap = overlap;
+        nearest = &tank;
+      }
+    }
+    if (!inside) {
+      r.fail(shape_key, "fluid " + inQuotes(f.name) + " extends outside the tank " +
+                            inQuotes(nearest->first->name) + " " +
+                            describeExcess(fb, nearest->second));
+    }
+  }
+  for (std::size_t i = 0; i < c.probes.size(); ++i) {
+    const ProbeConfig& p = c.probes[i];
+    if (p.type != "force") continue;
+    const bool found = std::any_of(c.bodies.begin(), c.bodies.end(),
+                                   [&](const Body& b) { return b.name == p.body; });
+    if (found) continue;
+    std::string names;
+    for (const Body& b : c.bodies) names += (names.empty() ? "" : ", ") + inQuotes(b.name);
+    probe_tables[i].fail(
+        "body", "probe " + inQuotes(p.name) + ": there is no [[body]] named " + inQuotes(p.body) +
+                    (names.empty() ? " (no bodies are defined)" : " (bodies: " + names + ")"));
+  }
+}
+
+CaseConfig buildCase(const toml::table& root, const Origins& origins) {
+  const TableReader top(&root, "", "the top level", origins);
+  top.expectKeys({"case", "particles", "time", "physics", "method", "domain", "output", "fluid",
+                  "body", "probe"});
+  CaseConfig c;
+  c.source_file = origins.file();
+  readCaseTable(top, c);
+  readParticles(top, c.particles);
+  readTime(top, c.time);
+  readPhysics(top, c.physics);
+  readMethod(top, c.method);
+  readDomain(top, c.domain);
+  readOutput(top, c.output);
+
+  const auto fluids = top.tableArray("fluid");
+  if (fluids.empty()) {
+    top.fail("fluid", "the case has no [[fluid]]: at least one fluid region is required");
+  }
+  std::vector<std::pair<std::string, int>> seen;
+  for (const auto& r : fluids) {
+    c.fluids.push_back(readFluid(r));
+    checkUnique(r, c.fluids.back().name, "fluid", seen);
+  }
+  seen.clear();
+  for (const auto& r : top.tableArray("body")) {
+    c.bodies.push_back(readBody(r));
+    checkUnique(r, c.bodies.back().name, "body", seen);
+  }
+  seen.clear();
+  const auto probes = top.tableArray("probe");
+  for (const auto& r : probes) {
+    c.probes.push_back(readProbe(r));
+    checkUnique(r, c.probes.back().name, "probe", seen);
+  }
+  checkGeometry(c, fluids, probes);
+  return c;
+}
+
+}  // namespace
+
+CaseConfig loadCaseFromString(std::string_view text, const std::string& source_name,
+                              const std::vector<std::string>& overrides) {
+  if (text.size() > kMaxCaseBytes) {
+    throw CaseError(
+        source_name, 0,
+        "case file is too large (" + std::to_string(text.size()) + " bytes; the limit is 16 MiB)");
+  }
+  toml::table root;
+  try {
+    root = toml::parse(text, std::string_view(source_name));
+  } catch (const toml::parse_error& e) {
+    throw CaseError(source_name, static_cast<int>(e.source().begin.line),
+                    "TOML syntax error: " + std::string(e.description()));
+  }
+  Origins origins(source_name);
+  for (const auto& o : overrides) toml_reader::applyOverride(root, o, origins);
+  return buildCase(root, origins);
+}
+
+CaseConfig loadCase(const std::string& path, const std::vector<std::string>& overrides) {
+  auto fail = [&](const std::string& why) {
+    throw CaseError(path, 0, "cannot open case file (" + why + ")");
+  };
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) fail(std::strerror(EISDIR));
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) fail(std::strerror(errno));
+  std::string text;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (!ec && size > kMaxCaseBytes) {
+    std::fclose(f);
+    throw CaseError(
+        path, 0,
+        "case file is too large (" + std::to_string(size) + " bytes; the limit is 16 MiB)");
+  }
+  char buf[65536];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0 && text.size() <= kMaxCaseBytes) {
+    text.append(buf, n);
+  }
+  const bool read_error = std::ferror(f) != 0;
+  std::fclose(f);
+  if (read_error) fail("read error");
+  CaseConfig c = loadCaseFromString(text, path, overrides);
+  c.source_file = path;
+  return c;
+}
+
+}  // namespace greenmps

@@ -1,0 +1,161 @@
+// Lattice-based particle generation for fluid regions and wall/dummy layered bodies.
+#include "geometry.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+namespace greenmps {
+
+namespace {
+
+bool polygonContains(const std::vector<Point2>& pts, double x, double y) {
+  bool inside = false;
+  for (std::size_t a = 0, b = pts.size() - 1; a < pts.size(); b = a++) {
+    const double xa = pts[a][0], ya = pts[a][1], xb = pts[b][0], yb = pts[b][1];
+    if ((ya > y) != (yb > y) && x < (xb - xa) * (y - ya) / (yb - ya) + xa) inside = !inside;
+  }
+  return inside;
+}
+
+struct Box {
+  double x0 = std::numeric_limits<double>::max(), y0 = std::numeric_limits<double>::max();
+  double x1 = std::numeric_limits<double>::lowest(), y1 = std::numeric_limits<double>::lowest();
+  void add(double x, double y) {
+    x0 = std::min(x0, x);
+    y0 = std::min(y0, y);
+    x1 = std::max(x1, x);
+    y1 = std::max(y1, y);
+  }
+};
+
+void addShapeBounds(const Shape& s, double pad, Box& box) {
+  if (s.kind == "polygon") {
+    for (const auto& q : s.points) box.add(q[0], q[1]);
+  } else if (s.kind == "tank") {
+    box.add(s.min[0] - pad, s.min[1] - pad);
+    box.add(s.max[0] + pad, s.max[1]);
+  } else {
+    box.add(s.min[0], s.min[1]);
+    box.add(s.max[0], s.max[1]);
+  }
+}
+
+}  // namespace
+
+bool shapeContains(const Shape& s, double x, double y, double l0, int layers) {
+  if (s.kind == "box") return x > s.min[0] && x < s.max[0] && y > s.min[1] && y < s.max[1];
+  if (s.kind == "polygon") return polygonContains(s.points, x, y);
+  // tank: the walls around the interior [min, max], open at the top.
+  const double pad = layers * l0;
+  const bool in_envelope =
+      x > s.min[0] - pad && x < s.max[0] + pad && y > s.min[1] - pad && y < s.max[1];
+  const bool in_interior = x > s.min[0] && x < s.max[0] && y > s.min[1];
+  return in_envelope && !in_interior;
+}
+
+Particles<2> buildParticles(const CaseConfig& config) {
+  const double l0 = config.particles.spacing;
+  const int layers = config.particles.wall_layers;
+  const double pad = layers * l0;
+
+  Box box;
+  for (const auto& f : config.fluids) addShapeBounds(f.shape, pad, box);
+  for (const auto& b : config.bodies)
+    for (const auto& s : b.shapes) addShapeBounds(s, pad, box);
+
+  // Exactly the nodes whose centres lie inside the bounds: a padding node outside a tank
+  // would be non-solid and turn the tank's outer face into a wetted wall.
+  constexpr double kSnap = 1e-9;
+  const long i0 = static_cast<long>(std::floor(box.x0 / l0 + kSnap));
+  const long j0 = static_cast<long>(std::floor(box.y0 / l0 + kSnap));
+  const long i1 = static_cast<long>(std::ceil(box.x1 / l0 - kSnap));
+  const long j1 = static_cast<long>(std::ceil(box.y1 / l0 - kSnap));
+  const long nx = i1 - i0;
+  const long ny = j1 - j0;
+  if (nx <= 0 || ny <= 0 || static_cast<double>(nx) * static_cast<double>(ny) > 2.0e9)
+    throw GeometryError("the lattice for spacing " + std::to_string(l0) + " m has " +
+                        std::to_string(nx) + " x " + std::to_string(ny) +
+                        " nodes: choose a larger particles.spacing");
+
+  auto node = [&](long i, long j) { return static_cast<std::size_t>(j * nx + i); };
+  auto nodeX = [&](long i) { return (static_cast<double>(i + i0) + 0.5) * l0; };
+  auto nodeY = [&](long j) { return (static_cast<double>(j + j0) + 0.5) * l0; };
+
+  // body index of each solid node (first body that contains it), −1 elsewhere.
+  std::vector<std::int32_t> solid(static_cast<std::size_t>(nx * ny), -1);
+  for (long j = 0; j < ny; ++j)
+    for (long i = 0; i < nx; ++i)
+      for (std::size_t b = 0; b < config.bodies.size() && solid[node(i, j)] < 0; ++b)
+        for (const auto& s : config.bodies[b].shapes)
+          if (shapeContains(s, nodeX(i), nodeY(j), l0, layers)) {
+            solid[node(i, j)] = static_cast<std::int32_t>(b);
+            break;
+          }
+
+  // Layer of each solid node: Chebyshev distance to the nearest non-solid node, found by
+  // dilation. Nodes beyond the lattice edge count as solid (they seed nothing).
+  std::vector<int> layer(static_cast<std::size_t>(nx * ny), 0);
+  for (int k = 1; k <= layers; ++k) {
+    for (long j = 0; j < ny; ++j)
+      for (long i = 0; i < nx; ++i) {
+        const std::size_t c = node(i, j);
+        if (solid[c] < 0 || layer[c] != 0) continue;
+        bool touches = false;
+        for (long dj = -1; dj <= 1 && !touches; ++dj)
+          for (long di = -1; di <= 1 && !touches; ++di) {
+            const long a = i + di, bj = j + dj;
+            if (a < 0 || bj < 0 || a >= nx || bj >= ny) continue;
+            const std::size_t q = node(a, bj);
+            touches = (k == 1) ? solid[q] < 0 : layer[q] == k - 1;
+          }
+        if (touches) layer[c] = -k;  // mark; committed after the sweep
+      }
+    for (auto& v : layer)
+      if (v == -k) v = k;
+  }
+
+  Particles<2> p;
+  std::vector<std::size_t> fluid_count(config.fluids.size(), 0);
+  for (long j = 0; j < ny; ++j)
+    for (long i = 0; i < nx; ++i) {
+      const std::size_t c = node(i, j);
+      const Vec<2> x(nodeX(i), nodeY(j));
+      if (solid[c] >= 0) {
+        if (layer[c] == 0) continue;  // deeper than the wall layers: hollow
+        if (layer[c] == 1) {
+          Vec<2> area = Vec<2>::Zero();
+          const long di[4] = {1, -1, 0, 0};
+          const long dj[4] = {0, 0, 1, -1};
+          for (int f = 0; f < 4; ++f) {
+            const long a = i + di[f], bj = j + dj[f];
+            if (a < 0 || bj < 0 || a >= nx || bj >= ny) continue;
+            if (solid[node(a, bj)] < 0)
+              area += l0 * Vec<2>(static_cast<double>(di[f]), static_cast<double>(dj[f]));
+          }
+          p.add(x, Kind::wall, solid[c], Vec<2>::Zero(), area);
+        } else {
+          p.add(x, Kind::dummy, solid[c]);
+        }
+        continue;
+      }
+      for (std::size_t f = 0; f < config.fluids.size(); ++f) {
+        if (shapeContains(config.fluids[f].shape, x[0], x[1], l0, layers)) {
+          const auto& v = config.fluids[f].velocity;
+          p.add(x, Kind::fluid, -1, Vec<2>(v[0], v[1]));
+          ++fluid_count[f];
+          break;
+        }
+      }
+    }
+  for (std::size_t f = 0; f < config.fluids.size(); ++f)
+    if (fluid_count[f] == 0)
+      throw GeometryError(config.source_file + ":" + std::to_string(config.fluids[f].line) +
+                          ": fluid \"" + config.fluids[f].name +
+                          "\" holds no particle at spacing " + std::to_string(l0) +
+                          " m (it is thinner than l0 or covered by a body)");
+  return p;
+}
+
+}  // namespace greenmps

@@ -1,0 +1,32 @@
+// Builds the initial particles of a case on a square lattice of spacing l0 (2D).
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+#include "case_config.hpp"
+#include "particles.hpp"
+
+namespace greenmps {
+
+/// Impossible geometry found while building particles (e.g. an empty fluid region).
+class GeometryError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Lattice nodes sit at ((i + ½) l0, (j + ½) l0), so boundaries on multiples of l0 fall
+/// midway between nodes. A node inside a body's shape is solid; its layer is its
+/// Chebyshev (8-neighbour) lattice distance to the nearest non-solid node: layer 1 is
+/// "wall", layers 2..wall_layers are "dummy", deeper nodes are dropped (hollow bodies).
+/// Thin bodies wetted on both sides thus get wall particles on both faces. A node not
+/// solid and inside a fluid region becomes a fluid particle. Each wall particle gets the
+/// area vector of the lattice faces it exposes to non-solid nodes (4-neighbours), which
+/// the force probes integrate.
+Particles<2> buildParticles(const CaseConfig& config);
+
+/// True if point (x, y) is inside the shape (tank: inside its walls, up to max.y, within
+/// `layers` l0 of the interior).
+bool shapeContains(const Shape& shape, double x, double y, double l0, int layers);
+
+}  // namespace greenmps

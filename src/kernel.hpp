@@ -1,0 +1,23 @@
+// The MPS weight function and the lattice constants pnd0 and λ0 (paper Eq. 2–3).
+#pragma once
+
+#include "vec.hpp"
+
+namespace greenmps {
+
+/// w(r) = r_e / r − 1 for 0 < r ≤ r_e, 0 otherwise (paper Eq. 2).
+inline double weight(double r, double re) { return (r > 0.0 && r < re) ? re / r - 1.0 : 0.0; }
+
+/// Constants of a fully filled square (Dim = 2) or cubic (Dim = 3) lattice of spacing l0,
+/// computed by direct summation over the lattice (SPEC §2).
+struct LatticeConstants {
+  double pnd0 = 0.0;     // Σ_j w(|r_j|)
+  double lambda0 = 0.0;  // Σ_j w |r_j|² / Σ_j w   [m²]
+  int neighbours = 0;    // lattice points with 0 < |r| < r_e
+};
+
+/// `re` and `l0` in metres; λ0 is returned in m².
+template <int Dim>
+LatticeConstants latticeConstants(double re, double l0);
+
+}  // namespace greenmps

@@ -1,0 +1,117 @@
+// Cell list (counting sort by cell) and two-pass CSR Verlet lists.
+#include "neighbors.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include "parallel.hpp"
+
+namespace greenmps {
+
+template <int Dim>
+bool NeighborList<Dim>::update(const Particles<Dim>& particles) {
+  const std::size_t n = particles.size();
+  bool stale = built_at_.size() != n;
+  if (!stale) {
+    const double limit2 = 0.25 * skin_ * skin_;
+    const double moved2 = parallelMax(n, 0.0, [&](std::size_t i) {
+      return (particles.position[i] - built_at_[i]).squaredNorm();
+    });
+    stale = moved2 >= limit2;
+  }
+  if (stale) build(particles);
+  return stale;
+}
+
+template <int Dim>
+void NeighborList<Dim>::build(const Particles<Dim>& particles) {
+  const std::size_t n = particles.size();
+  const auto& x = particles.position;
+  const double h = cutoff_ + skin_;
+  const double h2 = h * h;
+  ++builds_;
+  built_at_ = x;
+
+  // Bounding box of the particles and a grid of cells of side h. Coordinates are clamped
+  // to the grid, which keeps the search exact: clamping never separates close particles.
+  Vec<Dim> lo = Vec<Dim>::Constant(std::numeric_limits<double>::max());
+  Vec<Dim> hi = Vec<Dim>::Constant(std::numeric_limits<double>::lowest());
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!x[i].allFinite()) continue;
+    lo = lo.cwiseMin(x[i]);
+    hi = hi.cwiseMax(x[i]);
+  }
+  std::array<long, 3> dims{1, 1, 1};
+  constexpr long kMaxCellsPerAxis = 1L << 20;
+  for (int d = 0; d < Dim; ++d) {
+    if (n == 0 || hi[d] < lo[d]) {
+      lo[d] = 0.0;
+      hi[d] = 0.0;
+    }
+    dims[d] = std::clamp(static_cast<long>((hi[d] - lo[d]) / h) + 1, 1L, kMaxCellsPerAxis);
+  }
+  auto cellCoord = [&](const Vec<Dim>& p, int d) {
+    const double c = std::isfinite(p[d]) ? std::floor((p[d] - lo[d]) / h) : 0.0;
+    return std::clamp(static_cast<long>(c), 0L, dims[d] - 1);
+  };
+  const std::size_t cells = static_cast<std::size_t>(dims[0] * dims[1] * dims[2]);
+  cell_of_.resize(n);
+  parallelFor(n, [&](std::size_t i) {
+    long c = 0;
+    for (int d = Dim - 1; d >= 0; --d) c = c * dims[d] + cellCoord(x[i], d);
+    cell_of_[i] = static_cast<std::uint32_t>(c);
+  });
+  cell_start_.assign(cells + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) ++cell_start_[cell_of_[i] + 1];
+  for (std::size_t c = 0; c < cells; ++c) cell_start_[c + 1] += cell_start_[c];
+  cell_items_.resize(n);
+  {
+    std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) cell_items_[fill[cell_of_[i]]++] = static_cast<std::int32_t>(i);
+  }
+
+  // Visits every candidate j of particle i in a fixed order and calls f(j) for |r_ij| < h.
+  auto visit = [&](std::size_t i, auto&& f) {
+    std::array<long, 3> ci{0, 0, 0};
+    for (int d = 0; d < Dim; ++d) ci[d] = cellCoord(x[i], d);
+    std::array<long, 3> lo_c{0, 0, 0};
+    std::array<long, 3> hi_c{0, 0, 0};
+    for (int d = 0; d < Dim; ++d) {
+      lo_c[d] = std::max(ci[d] - 1, 0L);
+      hi_c[d] = std::min(ci[d] + 1, dims[d] - 1);
+    }
+    for (long cz = lo_c[2]; cz <= hi_c[2]; ++cz)
+      for (long cy = lo_c[1]; cy <= hi_c[1]; ++cy)
+        for (long cx = lo_c[0]; cx <= hi_c[0]; ++cx) {
+          const std::size_t c = static_cast<std::size_t>((cz * dims[1] + cy) * dims[0] + cx);
+          for (std::uint32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
+            const std::int32_t j = cell_items_[k];
+            if (static_cast<std::size_t>(j) == i) continue;
+            if ((x[j] - x[i]).squaredNorm() < h2) f(j);
+          }
+        }
+  };
+
+  // Two passes (count, fill) keep the lists compact and the order deterministic.
+  start_.assign(n + 1, 0);
+  parallelFor(n, [&](std::size_t i) {
+    if (particles.kind[i] == Kind::dummy) return;
+    std::uint32_t count = 0;
+    visit(i, [&](std::int32_t) { ++count; });
+    start_[i + 1] = count;
+  });
+  for (std::size_t i = 0; i < n; ++i) start_[i + 1] += start_[i];
+  index_.resize(start_[n]);
+  parallelFor(n, [&](std::size_t i) {
+    if (particles.kind[i] == Kind::dummy) return;
+    std::int32_t* out = index_.data() + start_[i];
+    visit(i, [&](std::int32_t j) { *out++ = j; });
+  });
+}
+
+template class NeighborList<2>;
+template class NeighborList<3>;
+
+}  // namespace greenmps

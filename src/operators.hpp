@@ -1,0 +1,134 @@
+// MPS operators as free functions over Verlet lists (paper Eq. 2–5, SPEC §2).
+// Each gathers from the neighbours of i and writes only entry i.
+#pragma once
+
+#include <cmath>
+#include <vector>
+
+#include "kernel.hpp"
+#include "neighbors.hpp"
+#include "parallel.hpp"
+#include "particles.hpp"
+
+namespace greenmps {
+
+/// pnd_i = Σ_j w(|r_ij|, r_e) over all neighbours (fluid, wall, dummy), for fluid and wall i.
+template <int Dim>
+void computePnd(const Particles<Dim>& p, const NeighborList<Dim>& nl, double re,
+                std::vector<double>& pnd) {
+  pnd.resize(p.size());
+  parallelFor(p.size(), [&](std::size_t i) {
+    double s = 0.0;
+    for (const auto* j = nl.begin(i); j != nl.end(i); ++j)
+      s += weight((p.position[*j] - p.position[i]).norm(), re);
+    pnd[i] = s;
+  });
+}
+
+/// NPCD free-surface detection (Tsukamoto, Cheng & Motezuki 2016) with the corrected
+/// centroid deviation of SPEC §2:  σ_i = ‖Σ_j w_ij r_ij‖ / Σ_j w_ij.
+/// i is free surface if pnd_i < β pnd0 and (σ_i > δ l0 or N_i ≤ 4). Sets p.surface.
+template <int Dim>
+std::size_t detectFreeSurface(Particles<Dim>& p, const NeighborList<Dim>& nl,
+                              const std::vector<double>& pnd, double re, double pnd0,
+                              double beta, double delta_l0) {
+  parallelFor(p.size(), [&](std::size_t i) {
+    std::uint8_t s = 0;
+    if (p.kind[i] != Kind::dummy && pnd[i] < beta * pnd0) {
+      Vec<Dim> centroid = Vec<Dim>::Zero();
+      double sum_w = 0.0;
+      int count = 0;
+      for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
+        const Vec<Dim> r = p.position[*j] - p.position[i];
+        const double w = weight(r.norm(), re);
+        if (w <= 0.0) continue;
+        centroid += w * r;
+        sum_w += w;
+        ++count;
+      }
+      const double sigma = sum_w > 0.0 ? centroid.norm() / sum_w : 0.0;
+      s = (count <= 4 || sigma > delta_l0) ? 1 : 0;
+    }
+    p.surface[i] = s;
+  });
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) n += (p.kind[i] == Kind::fluid && p.surface[i]);
+  return n;
+}
+
+/// Centroid deviation σ_i alone (exposed for tests and diagnostics).
+template <int Dim>
+double centroidDeviation(const Particles<Dim>& p, const NeighborList<Dim>& nl, std::size_t i,
+                         double re) {
+  Vec<Dim> centroid = Vec<Dim>::Zero();
+  double sum_w = 0.0;
+  for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
+    const Vec<Dim> r = p.position[*j] - p.position[i];
+    const double w = weight(r.norm(), re);
+    centroid += w * r;
+    sum_w += w;
+  }
+  return sum_w > 0.0 ? centroid.norm() / sum_w : 0.0;
+}
+
+/// ⟨∇²φ⟩_i = (2d / (λ0 pnd0)) Σ_j (φ_j − φ_i) w_ij   (paper Eq. 3), for a vector field.
+/// Fixed particles carry their (zero) velocity: a no-slip wall.
+template <int Dim>
+void laplacianVector(const Particles<Dim>& p, const NeighborList<Dim>& nl,
+                     const std::vector<Vec<Dim>>& phi, double re, double lambda0, double pnd0,
+                     std::vector<Vec<Dim>>& out) {
+  const double c = 2.0 * Dim / (lambda0 * pnd0);
+  out.resize(p.size());
+  parallelFor(p.size(), [&](std::size_t i) {
+    Vec<Dim> s = Vec<Dim>::Zero();
+    if (p.kind[i] == Kind::fluid) {
+      for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
+        const double w = weight((p.position[*j] - p.position[i]).norm(), re);
+        s += w * (phi[*j] - phi[i]);
+      }
+    }
+    out[i] = c * s;
+  });
+}
+
+/// ⟨∇·u⟩_i = (d / pnd0) Σ_j (u_j − u_i)·r_ij w_ij / |r_ij|²   (paper Eq. 3).
+template <int Dim>
+double divergenceAt(const Particles<Dim>& p, const NeighborList<Dim>& nl,
+                    const std::vector<Vec<Dim>>& u, std::size_t i, double re, double pnd0) {
+  double s = 0.0;
+  for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
+    const Vec<Dim> r = p.position[*j] - p.position[i];
+    const double r2 = r.squaredNorm();
+    const double w = weight(std::sqrt(r2), re);
+    if (w > 0.0) s += (u[*j] - u[i]).dot(r) * w / r2;
+  }
+  return Dim / pnd0 * s;
+}
+
+/// ⟨∇φ⟩_i = (d / pnd0) Σ_j φ_ij r_ij w_ij / |r_ij|² for a scalar field, with φ_ij = φ_j − φ_i
+/// (paper Eq. 3). Used by the tests on lattice fields; the pressure gradient is in solver.
+template <int Dim>
+Vec<Dim> gradientAt(const Particles<Dim>& p, const NeighborList<Dim>& nl,
+                    const std::vector<double>& phi, std::size_t i, double re, double pnd0) {
+  Vec<Dim> s = Vec<Dim>::Zero();
+  for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
+    const Vec<Dim> r = p.position[*j] - p.position[i];
+    const double r2 = r.squaredNorm();
+    const double w = weight(std::sqrt(r2), re);
+    if (w > 0.0) s += (phi[*j] - phi[i]) * w / r2 * r;
+  }
+  return Dim / pnd0 * s;
+}
+
+/// ⟨∇²φ⟩_i for a scalar field (paper Eq. 3).
+template <int Dim>
+double laplacianAt(const Particles<Dim>& p, const NeighborList<Dim>& nl,
+                   const std::vector<double>& phi, std::size_t i, double re, double lambda0,
+                   double pnd0) {
+  double s = 0.0;
+  for (const auto* j = nl.begin(i); j != nl.end(i); ++j)
+    s += weight((p.position[*j] - p.position[i]).norm(), re) * (phi[*j] - phi[i]);
+  return 2.0 * Dim / (lambda0 * pnd0) * s;
+}
+
+}  // namespace greenmps

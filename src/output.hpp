@@ -1,0 +1,85 @@
+// Run-folder writers: VTU snapshots with a .pvd index, CSV time series, provenance.json.
+// Hand-written VTU (raw appended binary): a few dozen lines, no VTK dependency in the core,
+// and the fastest format ParaView reads.
+#pragma once
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "particles.hpp"
+
+namespace greenmps {
+
+/// Writes the particles as a VTK UnstructuredGrid of vertex cells (raw appended binary,
+/// little-endian, UInt64 header). Point data: velocity (3 comp.), pressure, pnd, kind,
+/// surface, body, id. Points always have 3 coordinates (z = 0 in 2D). Atomic: written to a
+/// temporary name and renamed.
+template <int Dim>
+void writeVtu(const std::filesystem::path& path, const Particles<Dim>& particles, double time);
+
+/// The ParaView collection file listing snapshots with their times.
+class PvdIndex {
+ public:
+  explicit PvdIndex(std::filesystem::path path) : path_(std::move(path)) {}
+  /// Adds a snapshot (file name relative to the .pvd's folder) and rewrites the index.
+  void add(double time, const std::string& file);
+  /// Drops entries later than `time` (used when a run resumes).
+  void truncateAfter(double time);
+
+ private:
+  void write() const;
+  std::filesystem::path path_;
+  std::vector<std::pair<double, std::string>> entries_;
+};
+
+/// One CSV time series: header "time [s],name [unit],...", one row per sample, flushed as
+/// written so that a crash loses nothing already sampled. Numbers use "%.10g" so output is
+/// byte-identical for identical values.
+class SeriesWriter {
+ public:
+  SeriesWriter(const std::filesystem::path& path, const std::vector<std::string>& columns);
+  ~SeriesWriter();
+  SeriesWriter(const SeriesWriter&) = delete;
+  SeriesWriter& operator=(const SeriesWriter&) = delete;
+  SeriesWriter(SeriesWriter&& other) noexcept;
+  SeriesWriter& operator=(SeriesWriter&&) = delete;
+  /// Writes a row; values.size() must equal columns.size().
+  void write(double time, const std::vector<double>& values);
+
+ private:
+  std::FILE* file_ = nullptr;
+  std::size_t columns_ = 0;
+};
+
+struct Provenance {
+  std::string status;  // "running" | "completed" | "failed" | "interrupted"
+  std::string reason;  // why it failed or was interrupted, empty otherwise
+  std::string case_file;
+  std::string case_name;
+  std::string command_line;
+  int threads = 1;
+  std::string host;
+  std::string start_time;  // ISO 8601 UTC
+  std::string end_time;
+  double wall_seconds = 0.0;
+  std::size_t particles = 0;
+  std::size_t fluid = 0;
+  std::size_t wall = 0;
+  std::size_t dummy = 0;
+  long steps = 0;
+  double simulated_time = 0.0;
+  double particle_steps_per_second = 0.0;
+  double mean_ppe_iterations = 0.0;
+};
+
+/// Writes provenance.json atomically: version, git commit, compiler and build type are added
+/// from the build.
+void writeProvenance(const std::filesystem::path& path, const Provenance& provenance);
+
+/// Current UTC time as "YYYY-MM-DDTHH:MM:SSZ".
+std::string utcNow();
+
+}  // namespace greenmps

@@ -1,0 +1,57 @@
+// The one place that owns the OpenMP pragmas: a parallel loop and a deterministic sum.
+// Kernels gather from neighbours and write only to their own index, so every result is
+// independent of the thread count (no atomics, no order-dependent reductions).
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+namespace greenmps {
+
+/// Calls f(i) for i in [0, n), split statically over the OpenMP threads.
+template <class F>
+void parallelFor(std::size_t n, F&& f) {
+  const long count = static_cast<long>(n);
+#pragma omp parallel for schedule(static)
+  for (long i = 0; i < count; ++i) f(static_cast<std::size_t>(i));
+}
+
+/// Σ_{i<n} f(i), summed in fixed blocks and then over blocks in order, so the rounding
+/// does not depend on how many threads ran.
+template <class F>
+double deterministicSum(std::size_t n, F&& f) {
+  constexpr std::size_t kBlock = 2048;
+  const std::size_t blocks = (n + kBlock - 1) / kBlock;
+  thread_local std::vector<double> partial;
+  partial.assign(blocks, 0.0);
+  double* out = partial.data();
+  parallelFor(blocks, [&](std::size_t b) {
+    const std::size_t end = (b + 1) * kBlock < n ? (b + 1) * kBlock : n;
+    double s = 0.0;
+    for (std::size_t i = b * kBlock; i < end; ++i) s += f(i);
+    out[b] = s;
+  });
+  double total = 0.0;
+  for (std::size_t b = 0; b < blocks; ++b) total += partial[b];
+  return total;
+}
+
+/// max_{i<n} f(i) (exact, hence thread-count independent); `init` for n = 0.
+template <class F>
+double parallelMax(std::size_t n, double init, F&& f) {
+  double m = init;
+  const long count = static_cast<long>(n);
+#pragma omp parallel for schedule(static) reduction(max : m)
+  for (long i = 0; i < count; ++i) {
+    const double v = f(static_cast<std::size_t>(i));
+    if (v > m) m = v;
+  }
+  return m;
+}
+
+/// Sets the number of OpenMP threads used by every parallel loop; 0 keeps the default.
+void setThreadCount(int threads);
+/// Threads the parallel loops will use.
+int threadCount();
+
+}  // namespace greenmps

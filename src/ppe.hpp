@@ -1,0 +1,69 @@
+// The pressure Poisson equation with the TCPI source and artificial compressibility
+// (paper Eq. 6), assembled as a symmetric positive definite CSR matrix, and its
+// Jacobi-preconditioned conjugate-gradient solve with warm start.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "neighbors.hpp"
+#include "particles.hpp"
+
+namespace greenmps {
+
+/// Square sparse matrix in compressed-row form (diagonal stored in its row).
+struct CsrMatrix {
+  std::size_t rows = 0;
+  std::vector<std::uint32_t> start;  // rows + 1
+  std::vector<std::int32_t> col;
+  std::vector<double> val;
+  std::vector<double> diag;
+
+  /// y = A x, rows in parallel.
+  void multiply(const std::vector<double>& x, std::vector<double>& y) const;
+};
+
+struct PpeCoefficients {
+  double re_large = 0.0;     // [m]
+  double lambda0 = 0.0;      // large-radius λ0 [m²]
+  double pnd0_large = 0.0;
+  double compressibility = 0.0;  // α_c ρ / Δt²  [1/m²], the diagonal shift
+};
+
+/// Which particles carry a pressure unknown: fluid and wall particles that are not free
+/// surface (free surface: P = 0, Dirichlet; dummy: no equation). Returns the count and
+/// fills `unknown_of` (−1 where none) and `particle_of`.
+template <int Dim>
+std::size_t numberUnknowns(const Particles<Dim>& p, std::vector<std::int32_t>& unknown_of,
+                           std::vector<std::int32_t>& particle_of);
+
+/// Assembles A = −(⟨∇²⟩ − α_c ρ/Δt²) over the unknowns, i.e. for row i
+///   A_ii = c Σ_{j ∈ fluid ∪ wall} w_ij + α_c ρ/Δt²,   A_ij = −c w_ij (j an unknown),
+/// with c = 2d / (λ0 pnd0). Dummy neighbours are left out of the Laplacian; free-surface
+/// neighbours enter only the diagonal (P_j = 0). Symmetric since w_ij = w_ji, positive
+/// definite since the shift is > 0 and the rest is diagonally dominant.
+template <int Dim>
+void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
+                       const std::vector<std::int32_t>& unknown_of,
+                       const std::vector<std::int32_t>& particle_of,
+                       const PpeCoefficients& coef, CsrMatrix& a);
+
+struct CgResult {
+  int iterations = 0;
+  double residual = 0.0;  // ‖b − A x‖ / ‖b‖ at exit (0 when b = 0)
+  bool converged = false;
+};
+
+/// Workspace reused between solves (no allocation inside the time step once sized).
+struct CgWorkspace {
+  std::vector<double> r, z, q, d, inv_diag;
+};
+
+/// Preconditioned CG for SPD A; x holds the initial guess (warm start) and the result.
+/// Stops when ‖r‖ ≤ tol ‖b‖. preconditioner: "jacobi" or "none".
+CgResult solveCg(const CsrMatrix& a, const std::vector<double>& b, std::vector<double>& x,
+                 double tolerance, int max_iterations, const std::string& preconditioner,
+                 CgWorkspace& work);
+
+}  // namespace greenmps

@@ -1,0 +1,165 @@
+// The probe types: force on a body, pressure at a point, free-surface elevation, fluid
+// volume in a box, surge-front position.
+#include "probes.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "kernel.hpp"
+
+namespace greenmps {
+
+namespace {
+
+template <int Dim>
+bool inRegion(const ProbeConfig& c, const Vec<Dim>& x) {
+  if (!c.has_region) return true;
+  for (int d = 0; d < std::min(Dim, 2); ++d)
+    if (x[d] < c.region_min[d] || x[d] > c.region_max[d]) return false;
+  return true;
+}
+
+/// F = −Σ_{i ∈ body, wall} P_i S_i: the pressure the fluid exerts on the body's wetted
+/// faces, S_i being the outward face-area vector of wall particle i (per unit width in 2D).
+/// Viscous stresses are left out (ν = 1e−6 m²/s makes them negligible for these loads).
+template <int Dim>
+class ForceProbe : public Probe<Dim> {
+ public:
+  ForceProbe(const ProbeConfig& c, int body) : Probe<Dim>(c.name), config_(c), body_(body) {}
+  std::vector<std::string> columns() const override {
+    const char* unit = Dim == 2 ? " [N/m]" : " [N]";
+    std::vector<std::string> cols;
+    const char* axes[3] = {"Fx", "Fy", "Fz"};
+    for (int d = 0; d < Dim; ++d) cols.push_back(std::string(axes[d]) + unit);
+    cols.push_back(std::string("F") + unit);
+    return cols;
+  }
+  std::vector<double> sample(const Particles<Dim>& p) const override {
+    Vec<Dim> f = Vec<Dim>::Zero();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.kind[i] == Kind::wall && p.body[i] == body_ && inRegion<Dim>(config_, p.position[i]))
+        f -= p.pressure[i] * p.area[i];
+    std::vector<double> out(f.data(), f.data() + Dim);
+    out.push_back(f.norm());
+    return out;
+  }
+
+ private:
+  ProbeConfig config_;
+  int body_;
+};
+
+/// Shepard average Σ w P / Σ w, w = w(r, R) with R = radius·l0, over the particles of the
+/// chosen kinds (never dummy) around the point. On a wall ("wall") it reads the wall
+/// particles' own PPE pressures, so it needs no offset into the fluid at any spacing.
+template <int Dim>
+class PressureProbe : public Probe<Dim> {
+ public:
+  PressureProbe(const ProbeConfig& c, double l0) : Probe<Dim>(c.name), config_(c) {
+    radius_ = c.radius * l0;
+    for (int d = 0; d < std::min(Dim, 2); ++d) point_[d] = c.point[d];
+  }
+  std::vector<std::string> columns() const override { return {"p [Pa]"}; }
+  std::vector<double> sample(const Particles<Dim>& p) const override {
+    double sw = 0.0, swp = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Kind k = p.kind[i];
+      if (k == Kind::dummy) continue;
+      if (config_.from == "fluid" && k != Kind::fluid) continue;
+      if (config_.from == "wall" && k != Kind::wall) continue;
+      const double w = weight((p.position[i] - point_).norm(), radius_);
+      sw += w;
+      swp += w * p.pressure[i];
+    }
+    return {sw > 0.0 ? swp / sw : 0.0};
+  }
+
+ private:
+  ProbeConfig config_;
+  Vec<Dim> point_ = Vec<Dim>::Zero();
+  double radius_;
+};
+
+/// η = highest fluid particle centre + l0/2 within |x − x_p| ≤ width·l0 (absolute y);
+/// 0 when the strip holds no fluid.
+template <int Dim>
+class ElevationProbe : public Probe<Dim> {
+ public:
+  ElevationProbe(const ProbeConfig& c, double l0)
+      : Probe<Dim>(c.name), x_(c.x), half_(c.width * l0), l0_(l0) {}
+  std::vector<std::string> columns() const override { return {"eta [m]"}; }
+  std::vector<double> sample(const Particles<Dim>& p) const override {
+    double top = std::numeric_limits<double>::lowest();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.kind[i] == Kind::fluid && std::abs(p.position[i][0] - x_) <= half_)
+        top = std::max(top, p.position[i][1]);
+    return {top == std::numeric_limits<double>::lowest() ? 0.0 : top + 0.5 * l0_};
+  }
+
+ private:
+  double x_, half_, l0_;
+};
+
+/// V = (fluid particles in the region) × l0^d  [m² per unit width in 2D].
+template <int Dim>
+class VolumeProbe : public Probe<Dim> {
+ public:
+  VolumeProbe(const ProbeConfig& c, double l0)
+      : Probe<Dim>(c.name), config_(c), cell_(std::pow(l0, Dim)) {}
+  std::vector<std::string> columns() const override {
+    return {Dim == 2 ? "V [m^2]" : "V [m^3]"};
+  }
+  std::vector<double> sample(const Particles<Dim>& p) const override {
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      n += p.kind[i] == Kind::fluid && inRegion<Dim>(config_, p.position[i]);
+    return {static_cast<double>(n) * cell_};
+  }
+
+ private:
+  ProbeConfig config_;
+  double cell_;
+};
+
+/// Surge front: largest fluid x + l0/2 (the leading particle's outer edge).
+template <int Dim>
+class FrontProbe : public Probe<Dim> {
+ public:
+  FrontProbe(const ProbeConfig& c, double l0) : Probe<Dim>(c.name), l0_(l0) {}
+  std::vector<std::string> columns() const override { return {"x [m]"}; }
+  std::vector<double> sample(const Particles<Dim>& p) const override {
+    double front = std::numeric_limits<double>::lowest();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.kind[i] == Kind::fluid) front = std::max(front, p.position[i][0]);
+    return {front == std::numeric_limits<double>::lowest() ? 0.0 : front + 0.5 * l0_};
+  }
+
+ private:
+  double l0_;
+};
+
+}  // namespace
+
+template <int Dim>
+std::unique_ptr<Probe<Dim>> createProbe(const ProbeConfig& c, const CaseConfig& run_case) {
+  const double l0 = run_case.particles.spacing;
+  if (c.type == "force") {
+    for (std::size_t b = 0; b < run_case.bodies.size(); ++b)
+      if (run_case.bodies[b].name == c.body)
+        return std::make_unique<ForceProbe<Dim>>(c, static_cast<int>(b));
+    throw std::invalid_argument("probe \"" + c.name + "\": no body named \"" + c.body + "\"");
+  }
+  if (c.type == "pressure") return std::make_unique<PressureProbe<Dim>>(c, l0);
+  if (c.type == "elevation") return std::make_unique<ElevationProbe<Dim>>(c, l0);
+  if (c.type == "volume") return std::make_unique<VolumeProbe<Dim>>(c, l0);
+  if (c.type == "front") return std::make_unique<FrontProbe<Dim>>(c, l0);
+  throw std::invalid_argument("probe \"" + c.name + "\": unknown type \"" + c.type +
+                              "\": valid types are \"force\", \"pressure\", \"elevation\", "
+                              "\"volume\", \"front\"");
+}
+
+template std::unique_ptr<Probe<2>> createProbe<2>(const ProbeConfig&, const CaseConfig&);
+template std::unique_ptr<Probe<3>> createProbe<3>(const ProbeConfig&, const CaseConfig&);
+
+}  // namespace greenmps

@@ -1,0 +1,261 @@
+// The MPS projection step with the TCPI source (paper §2.2, Eq. 6; SPEC §2).
+#include "solver.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "operators.hpp"
+#include "parallel.hpp"
+
+namespace greenmps {
+
+GradientVariant parseGradientVariant(const std::string& name) {
+  if (name == "difference") return GradientVariant::difference;
+  if (name == "min") return GradientVariant::min;
+  if (name == "sum") return GradientVariant::sum;
+  throw std::invalid_argument("unknown pressure gradient \"" + name +
+                              "\": valid names are \"difference\", \"min\", \"sum\"");
+}
+
+namespace {
+class PhaseTimer {
+ public:
+  explicit PhaseTimer(double& slot) : slot_(slot), t0_(omp_get_wtime()) {}
+  ~PhaseTimer() { slot_ += omp_get_wtime() - t0_; }
+  PhaseTimer(const PhaseTimer&) = delete;
+  PhaseTimer& operator=(const PhaseTimer&) = delete;
+
+ private:
+  double& slot_;
+  double t0_;
+};
+}  // namespace
+
+template <int Dim>
+MpsSolver<Dim>::MpsSolver(const CaseConfig& config)
+    : method_(config.method),
+      l0_(config.particles.spacing),
+      rho_(config.physics.density),
+      nu_(config.physics.kinematic_viscosity),
+      gravity_(Vec<Dim>::Zero()),
+      re_small_(config.method.re_small * config.particles.spacing),
+      re_large_(config.method.re_large * config.particles.spacing),
+      small_(latticeConstants<Dim>(re_small_, l0_)),
+      large_(latticeConstants<Dim>(re_large_, l0_)),
+      gradient_(parseGradientVariant(config.method.pressure_gradient)),
+      source_pnd_start_(config.method.source_pnd == "start"),
+      source_velocity_start_(config.method.source_velocity == "start"),
+      dummy_in_gradient_(config.method.dummy_in_gradient == "include"),
+      collision_(config.method.collision == "koshizuka"),
+      nl_(std::max(re_small_, re_large_), config.method.neighbor_skin * config.particles.spacing) {
+  for (int d = 0; d < std::min(Dim, 2); ++d) gravity_[d] = config.physics.gravity[d];
+}
+
+template <int Dim>
+void MpsSolver<Dim>::initialize(Particles<Dim>& p) {
+  nl_.build(p);
+  computePnd(p, nl_, re_small_, p.pnd);
+  detectFreeSurface(p, nl_, p.pnd, re_small_, small_.pnd0, method_.surface_beta,
+                    method_.surface_delta * l0_);
+}
+
+template <int Dim>
+StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
+  StepInfo info;
+  info.dt = dt;
+  dt_ = dt;
+  const std::size_t n = p.size();
+
+  // 0. State at the start of the step, kept when the source asks for it.
+  {
+    PhaseTimer t(times_.neighbours);
+    info.neighbours_rebuilt = nl_.update(p);
+  }
+  if (source_pnd_start_) {
+    PhaseTimer t(times_.pnd_surface);
+    computePnd(p, nl_, re_small_, pnd_start_);
+  }
+  if (source_velocity_start_) u_start_ = p.velocity;
+
+  // 1. Explicit step: u* = u + Δt (ν ∇²u + g), r* = r + Δt u*.
+  {
+    PhaseTimer t(times_.predictor);
+    predict(p, dt);
+  }
+  // 2. Neighbour search at r*.
+  {
+    PhaseTimer t(times_.neighbours);
+    info.neighbours_rebuilt = nl_.update(p) || info.neighbours_rebuilt;
+  }
+  // 3. pnd* and 4. free-surface detection (NPCD).
+  {
+    PhaseTimer t(times_.pnd_surface);
+    computePnd(p, nl_, re_small_, p.pnd);
+    info.surface = detectFreeSurface(p, nl_, p.pnd, re_small_, small_.pnd0,
+                                     method_.surface_beta, method_.surface_delta * l0_);
+  }
+  // 5. PPE with the TCPI source (Eq. 6), assembled symmetric positive definite.
+  {
+    PhaseTimer t(times_.assembly);
+    info.unknowns = numberUnknowns(p, unknown_of_, particle_of_);
+    PpeCoefficients coef;
+    coef.re_large = re_large_;
+    coef.lambda0 = large_.lambda0;
+    coef.pnd0_large = large_.pnd0;
+    coef.compressibility = rho_ * method_.compressibility / (dt * dt);
+    assemblePpeMatrix(p, nl_, unknown_of_, particle_of_, coef, matrix_);
+    buildRhs(p);
+  }
+  // 6. Solve (warm start from the previous pressure); P = 0 on the free surface.
+  {
+    PhaseTimer t(times_.solve);
+    x_.resize(info.unknowns);
+    parallelFor(info.unknowns, [&](std::size_t k) { x_[k] = p.pressure[particle_of_[k]]; });
+    const CgResult cg = solveCg(matrix_, rhs_, x_, method_.ppe_tolerance,
+                                method_.ppe_max_iterations, method_.ppe_preconditioner, cg_);
+    info.ppe_iterations = cg.iterations;
+    info.ppe_residual = cg.residual;
+    info.ppe_converged = cg.converged;
+    parallelFor(n, [&](std::size_t i) {
+      p.pressure[i] = unknown_of_[i] >= 0 ? x_[unknown_of_[i]] : 0.0;
+    });
+  }
+  // 7. Pressure gradient and 8. correction of u and r.
+  {
+    PhaseTimer t(times_.correction);
+    pressureGradient(p);
+    correct(p, dt);
+    if (collision_) collide(p, dt);
+  }
+
+  info.max_speed = std::sqrt(parallelMax(n, 0.0, [&](std::size_t i) {
+    return p.kind[i] == Kind::fluid ? p.velocity[i].squaredNorm() : 0.0;
+  }));
+  info.courant = info.max_speed * dt / l0_;
+  const double bad = parallelMax(n, 0.0, [&](std::size_t i) {
+    if (p.kind[i] != Kind::fluid) return 0.0;
+    return (p.position[i].allFinite() && p.velocity[i].allFinite() &&
+            std::isfinite(p.pressure[i]))
+               ? 0.0
+               : 1.0;
+  });
+  info.finite = bad == 0.0 && std::isfinite(info.max_speed);
+  return info;
+}
+
+template <int Dim>
+void MpsSolver<Dim>::predict(Particles<Dim>& p, double dt) {
+  if (nu_ > 0.0) {
+    laplacianVector(p, nl_, p.velocity, re_large_, large_.lambda0, large_.pnd0, work_vec_);
+  } else {
+    work_vec_.assign(p.size(), Vec<Dim>::Zero());
+  }
+  parallelFor(p.size(), [&](std::size_t i) {
+    if (p.kind[i] != Kind::fluid) return;
+    p.velocity[i] += dt * (nu_ * work_vec_[i] + gravity_);
+    p.position[i] += dt * p.velocity[i];
+  });
+}
+
+template <int Dim>
+void MpsSolver<Dim>::buildRhs(const Particles<Dim>& p) {
+  // b_i = −[ C_s² ρ/l0² (pnd0 − pnd_i)/pnd0 + C_s ρ/l0 ⟨∇·u⟩_i ]  (sign: A = −(∇² − κ)).
+  const double cs = method_.disturbance_speed;
+  const double pnd0 = small_.pnd0;
+  const double c_pnd = cs * cs * rho_ / (l0_ * l0_);
+  const double c_div = cs * rho_ / l0_;
+  const std::vector<double>& pnd = source_pnd_start_ ? pnd_start_ : p.pnd;
+  const std::vector<Vec<Dim>>& u = source_velocity_start_ ? u_start_ : p.velocity;
+  rhs_.resize(particle_of_.size());
+  parallelFor(particle_of_.size(), [&](std::size_t k) {
+    const std::size_t i = static_cast<std::size_t>(particle_of_[k]);
+    const double div = divergenceAt(p, nl_, u, i, re_small_, pnd0);
+    rhs_[k] = -(c_pnd * (pnd0 - pnd[i]) / pnd0 + c_div * div);
+  });
+}
+
+template <int Dim>
+void MpsSolver<Dim>::pressureGradient(const Particles<Dim>& p) {
+  // ⟨∇P⟩_i = (d / pnd0) Σ_j (P_j ∘ P_i) r_ij w_ij / |r_ij|²   (paper Eq. 3, SPEC §2 variants).
+  const double c = Dim / small_.pnd0;
+  const double re = re_small_;
+  grad_p_.resize(p.size());
+  parallelFor(p.size(), [&](std::size_t i) {
+    Vec<Dim> g = Vec<Dim>::Zero();
+    if (p.kind[i] == Kind::fluid) {
+      auto counts = [&](std::int32_t j) {
+        return p.kind[j] != Kind::dummy || dummy_in_gradient_;
+      };
+      double p_ref = p.pressure[i];
+      if (gradient_ == GradientVariant::min) {
+        for (const auto* j = nl_.begin(i); j != nl_.end(i); ++j)
+          if (counts(*j) && (p.position[*j] - p.position[i]).squaredNorm() < re * re)
+            p_ref = std::min(p_ref, p.pressure[*j]);
+      }
+      for (const auto* j = nl_.begin(i); j != nl_.end(i); ++j) {
+        if (!counts(*j)) continue;
+        const Vec<Dim> r = p.position[*j] - p.position[i];
+        const double r2 = r.squaredNorm();
+        const double w = weight(std::sqrt(r2), re);
+        if (w <= 0.0) continue;
+        const double pj = p.kind[*j] == Kind::dummy ? 0.0 : p.pressure[*j];
+        double dp = 0.0;
+        switch (gradient_) {
+          case GradientVariant::difference: dp = pj - p.pressure[i]; break;
+          case GradientVariant::min: dp = pj - p_ref; break;
+          case GradientVariant::sum: dp = pj + p.pressure[i]; break;
+        }
+        g += dp * w / r2 * r;
+      }
+    }
+    grad_p_[i] = c * g;
+  });
+}
+
+template <int Dim>
+void MpsSolver<Dim>::correct(Particles<Dim>& p, double dt) {
+  // u^{n+1} = u* − Δt/ρ ∇P,  r^{n+1} = r* + Δt (u^{n+1} − u*).
+  parallelFor(p.size(), [&](std::size_t i) {
+    if (p.kind[i] != Kind::fluid) return;
+    const Vec<Dim> du = -dt / rho_ * grad_p_[i];
+    p.velocity[i] += du;
+    p.position[i] += dt * du;
+  });
+}
+
+template <int Dim>
+void MpsSolver<Dim>::collide(Particles<Dim>& p, double dt) {
+  // Pairwise inelastic collision for particles closer than collision_distance l0 and
+  // approaching (Koshizuka & Oka 1996; restitution e). Fixed particles have infinite mass.
+  // Velocities are read from the corrected field and written to a copy: order-independent.
+  const double dc = method_.collision_distance * l0_;
+  const double e = method_.collision_restitution;
+  work_vec_ = p.velocity;
+  parallelFor(p.size(), [&](std::size_t i) {
+    if (p.kind[i] != Kind::fluid) return;
+    Vec<Dim> u = p.velocity[i];
+    for (const auto* j = nl_.begin(i); j != nl_.end(i); ++j) {
+      const Vec<Dim> r = p.position[*j] - p.position[i];
+      const double r2 = r.squaredNorm();
+      if (r2 >= dc * dc || r2 == 0.0) continue;
+      const double approach = (p.velocity[i] - p.velocity[*j]).dot(r) / r2;
+      if (approach <= 0.0) continue;
+      const double share = p.kind[*j] == Kind::fluid ? 0.5 : 1.0;
+      u -= (1.0 + e) * share * approach * r;
+    }
+    work_vec_[i] = u;
+  });
+  parallelFor(p.size(), [&](std::size_t i) {
+    if (p.kind[i] != Kind::fluid) return;
+    p.position[i] += dt * (work_vec_[i] - p.velocity[i]);
+    p.velocity[i] = work_vec_[i];
+  });
+}
+
+template class MpsSolver<2>;
+template class MpsSolver<3>;
+
+}  // namespace greenmps

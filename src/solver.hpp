@@ -1,0 +1,96 @@
+// One MPS time step (SPEC §2, paper §2.2) on a particle set. No I/O: the run loop outside
+// owns the schedule, probes, snapshots and progress.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "case_config.hpp"
+#include "kernel.hpp"
+#include "neighbors.hpp"
+#include "particles.hpp"
+#include "ppe.hpp"
+
+namespace greenmps {
+
+/// Pressure-gradient variants offered by name (SPEC §2): P_j − P_i as printed in the
+/// paper ("difference"), P_j − P̂_i with P̂_i the neighbourhood minimum (Koshizuka & Oka
+/// 1996, "min"), and P_j + P_i ("sum").
+enum class GradientVariant { difference, min, sum };
+GradientVariant parseGradientVariant(const std::string& name);
+
+/// What one step did, for the log and the run guards.
+struct StepInfo {
+  double dt = 0.0;
+  int ppe_iterations = 0;
+  double ppe_residual = 0.0;
+  bool ppe_converged = true;
+  std::size_t unknowns = 0;
+  std::size_t surface = 0;  // free-surface fluid particles
+  double max_speed = 0.0;   // fluid, after the correction [m/s]
+  double courant = 0.0;     // max_speed Δt / l0
+  bool neighbours_rebuilt = false;
+  bool finite = true;       // every fluid position, velocity and pressure finite
+};
+
+/// Wall-clock seconds spent in each phase of the step, accumulated over steps.
+struct PhaseTimes {
+  double neighbours = 0.0, predictor = 0.0, pnd_surface = 0.0, assembly = 0.0, solve = 0.0,
+         correction = 0.0;
+};
+
+template <int Dim>
+class MpsSolver {
+ public:
+  explicit MpsSolver(const CaseConfig& config);
+
+  /// Builds neighbour lists, pnd and the free-surface flags for the initial state.
+  void initialize(Particles<Dim>& p);
+
+  /// Advances p by dt, following the numbered algorithm of docs/algorithm.md.
+  StepInfo step(Particles<Dim>& p, double dt);
+
+  double spacing() const { return l0_; }
+  const LatticeConstants& small() const { return small_; }
+  const LatticeConstants& large() const { return large_; }
+  const PhaseTimes& phaseTimes() const { return times_; }
+  const NeighborList<Dim>& neighbours() const { return nl_; }
+  /// The PPE of the last step, for tests and diagnostics.
+  const CsrMatrix& lastMatrix() const { return matrix_; }
+  const std::vector<double>& lastRhs() const { return rhs_; }
+
+ private:
+  void predict(Particles<Dim>& p, double dt);
+  void buildRhs(const Particles<Dim>& p);
+  void pressureGradient(const Particles<Dim>& p);
+  void correct(Particles<Dim>& p, double dt);
+  void collide(Particles<Dim>& p, double dt);
+
+  MethodConfig method_;
+  double l0_;
+  double rho_;
+  double nu_;
+  Vec<Dim> gravity_;
+  double re_small_, re_large_;
+  LatticeConstants small_, large_;
+  GradientVariant gradient_;
+  bool source_pnd_start_;
+  bool source_velocity_start_;
+  bool dummy_in_gradient_;
+  bool collision_;
+  double dt_ = 0.0;
+
+  NeighborList<Dim> nl_;
+  std::vector<double> pnd_start_;
+  std::vector<Vec<Dim>> u_start_;
+  std::vector<Vec<Dim>> work_vec_;
+  std::vector<Vec<Dim>> grad_p_;
+  std::vector<std::int32_t> unknown_of_, particle_of_;
+  CsrMatrix matrix_;
+  std::vector<double> rhs_, x_;
+  CgWorkspace cg_;
+  PhaseTimes times_;
+};
+
+}  // namespace greenmps

@@ -1,0 +1,761 @@
+// Case loader: values and defaults, every error class with its exact FILE:LINE, overrides,
+// and the caseToToml round trip.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "case_loader.hpp"
+
+namespace greenmps {
+namespace {
+
+/// The raw string without its first newline, so that line 1 is the line after R"(.
+std::string doc(std::string_view text) {
+  if (!text.empty() && text.front() == '\n') text.remove_prefix(1);
+  return std::string(text);
+}
+
+/// A minimal valid case, 10 lines; tests append to it.
+const std::string kMinimal = doc(R"(
+[case]
+name = "t"
+[particles]
+spacing = 0.01
+[time]
+step = 1e-4
+end = 0.1
+[[fluid]]
+name = "water"
+box = { min = [0, 0], max = [0.5, 0.5] }
+)");
+
+/// Loads `text` and returns the CaseError; fails the test when it loads.
+CaseError loadError(const std::string& text, const std::vector<std::string>& overrides = {}) {
+  try {
+    loadCaseFromString(text, "case.toml", overrides);
+  } catch (const CaseError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "expected a CaseError for:\n" << text;
+  return CaseError("", -1, "");
+}
+
+#define EXPECT_CASE_ERROR(text, expected) EXPECT_STREQ(loadError(text).what(), expected)
+
+const std::string kRich = doc(R"(
+# the green-water tank, reduced
+[case]
+name = "green_water-C4.v1"
+description = "wet dam break"
+
+[particles]
+spacing = 0.001875
+wall_layers = 4
+
+[time]
+step = 1e-4
+end = 2
+output_interval = 2e-3
+snapshot_interval = 0
+courant_max = 0.25
+courant_action = "adapt"
+step_min = 1e-6
+
+[physics]
+density = 1000
+kinematic_viscosity = 0
+gravity = [0.5, -9.80665]
+
+[method]
+re_small = 2.4
+re_large = 3.1
+pressure_gradient = "difference"
+source_pnd = "predicted"
+source_velocity = "start"
+compressibility = 0
+disturbance_speed = 2.5
+surface_beta = 0.97
+surface_delta = 0.25
+dummy_in_gradient = "include"
+collision = "koshizuka"
+collision_distance = 0.45
+collision_restitution = 0
+ppe_tolerance = 1e-9
+ppe_max_iterations = 500
+ppe_preconditioner = "none"
+neighbor_skin = 0
+
+[domain]
+min = [-0.1, -0.1]
+max = [1.1, 0.6]
+max_outside_fraction = 0.05
+
+[output]
+vtk = false
+log_every_step = false
+
+[[fluid]]
+name = "reservoir"
+box = { min = [0, 0], max = [0.3, 0.3] }
+
+[[fluid]]
+name = "downstream"
+velocity = [0.1, 0]
+polygon = [[0.3, 0], [0.8, 0], [0.8, 0.12], [0.3, 0.12]]
+
+[[body]]
+name = "tank"
+tank = { min = [0, 0], max = [1, 0.45] }
+
+[[body]]
+name = "structure"
+shapes = [
+  { box = { min = [0.8, 0], max = [1, 0.15] } },
+  { polygon = [[0.98, 0.15], [1, 0.15], [1, 0.3]] },
+]
+
+[[probe]]
+name = "deck_b0"
+type = "force"
+body = "structure"
+region = { min = [0.8, 0.14], max = [0.98, 0.16] }
+
+[[probe]]
+name = "wall_a0"
+type = "force"
+body = "structure"
+
+[[probe]]
+name = "pressure_c0"
+type = "pressure"
+point = [0.98, 0.16]
+from = "wall"
+radius = 3
+
+[[probe]]
+name = "wave_wp0"
+type = "elevation"
+x = 0.7
+width = 1.5
+
+[[probe]]
+name = "volume_r0"
+type = "volume"
+region = { min = [0.8, 0.15], max = [0.98, 1] }
+
+[[probe]]
+name = "front"
+type = "front"
+)");
+
+TEST(CaseLoader, RichCaseLoadsEveryValue) {
+  const CaseConfig c = loadCaseFromString(kRich, "rich.toml");
+  EXPECT_EQ(c.source_file, "rich.toml");
+  EXPECT_EQ(c.name, "green_water-C4.v1");
+  EXPECT_EQ(c.description, "wet dam break");
+  EXPECT_EQ(c.particles.spacing, 0.001875);
+  EXPECT_EQ(c.particles.wall_layers, 4);
+  EXPECT_EQ(c.time.step, 1e-4);
+  EXPECT_EQ(c.time.end, 2.0);  // an integer where a float is expected
+  EXPECT_EQ(c.time.output_interval, 2e-3);
+  EXPECT_EQ(c.time.snapshot_interval, 0.0);
+  EXPECT_EQ(c.time.courant_max, 0.25);
+  EXPECT_EQ(c.time.courant_action, "adapt");
+  EXPECT_EQ(c.time.step_min, 1e-6);
+  EXPECT_EQ(c.physics.density, 1000.0);
+  EXPECT_EQ(c.physics.kinematic_viscosity, 0.0);
+  EXPECT_EQ(c.physics.gravity, (Point2{0.5, -9.80665}));
+  EXPECT_EQ(c.method.re_small, 2.4);
+  EXPECT_EQ(c.method.re_large, 3.1);
+  EXPECT_EQ(c.method.pressure_gradient, "difference");
+  EXPECT_EQ(c.method.source_pnd, "predicted");
+  EXPECT_EQ(c.method.source_velocity, "start");
+  EXPECT_EQ(c.method.compressibility, 0.0);
+  EXPECT_EQ(c.method.disturbance_speed, 2.5);
+  EXPECT_EQ(c.method.surface_beta, 0.97);
+  EXPECT_EQ(c.method.surface_delta, 0.25);
+  EXPECT_EQ(c.method.dummy_in_gradient, "include");
+  EXPECT_EQ(c.method.collision, "koshizuka");
+  EXPECT_EQ(c.method.collision_distance, 0.45);
+  EXPECT_EQ(c.method.collision_restitution, 0.0);
+  EXPECT_EQ(c.method.ppe_tolerance, 1e-9);
+  EXPECT_EQ(c.method.ppe_max_iterations, 500);
+  EXPECT_EQ(c.method.ppe_preconditioner, "none");
+  EXPECT_EQ(c.method.neighbor_skin, 0.0);
+  EXPECT_TRUE(c.domain.has_bounds);
+  EXPECT_EQ(c.domain.min, (Point2{-0.1, -0.1}));
+  EXPECT_EQ(c.domain.max, (Point2{1.1, 0.6}));
+  EXPECT_EQ(c.domain.max_outside_fraction, 0.05);
+  EXPECT_FALSE(c.output.vtk);
+  EXPECT_FALSE(c.output.log_every_step);
+
+  ASSERT_EQ(c.fluids.size(), 2u);
+  EXPECT_EQ(c.fluids[0].name, "reservoir");
+  EXPECT_EQ(c.fluids[0].line, 52);
+  EXPECT_EQ(c.fluids[0].velocity, (Point2{0.0, 0.0}));
+  EXPECT_EQ(c.fluids[0].shape.kind, "box");
+  EXPECT_EQ(c.fluids[0].shape.line, 54);
+  EXPECT_EQ(c.fluids[0].shape.max, (Point2{0.3, 0.3}));
+  EXPECT_EQ(c.fluids[1].velocity, (Point2{0.1, 0.0}));
+  EXPECT_EQ(c.fluids[1].shape.kind, "polygon");
+  EXPECT_EQ(c.fluids[1].shape.line, 59);
+  ASSERT_EQ(c.fluids[1].shape.points.size(), 4u);
+  EXPECT_EQ(c.fluids[1].shape.points[2], (Point2{0.8, 0.12}));
+
+  ASSERT_EQ(c.bodies.size(), 2u);
+  EXPECT_EQ(c.bodies[0].name, "tank");
+  EXPECT_EQ(c.bodies[0].line, 61);
+  ASSERT_EQ(c.bodies[0].shapes.size(), 1u);
+  EXPECT_EQ(c.bodies[0].shapes[0].kind, "tank");
+  EXPECT_EQ(c.bodies[0].shapes[0].line, 63);
+  EXPECT_EQ(c.bodies[0].shapes[0].max, (Point2{1.0, 0.45}));
+  ASSERT_EQ(c.bodies[1].shapes.size(), 2u);
+  EXPECT_EQ(c.bodies[1].shapes[0].kind, "box");
+  EXPECT_EQ(c.bodies[1].shapes[0].line, 68);
+  EXPECT_EQ(c.bodies[1].shapes[1].kind, "polygon");
+  EXPECT_EQ(c.bodies[1].shapes[1].line, 69);
+
+  ASSERT_EQ(c.probes.size(), 6u);
+  const ProbeConfig& deck = c.probes[0];
+  EXPECT_EQ(deck.line, 72);
+  EXPECT_EQ(deck.type, "force");
+  EXPECT_EQ(deck.body, "structure");
+  EXPECT_TRUE(deck.has_region);
+  EXPECT_EQ(deck.region_min, (Point2{0.8, 0.14}));
+  EXPECT_EQ(deck.region_max, (Point2{0.98, 0.16}));
+  EXPECT_FALSE(c.probes[1].has_region);
+  const ProbeConfig& pressure = c.probes[2];
+  EXPECT_EQ(pressure.point, (Point2{0.98, 0.16}));
+  EXPECT_EQ(pressure.from, "wall");
+  EXPECT_EQ(pressure.radius, 3.0);
+  EXPECT_EQ(c.probes[3].type, "elevation");
+  EXPECT_EQ(c.probes[3].x, 0.7);
+  EXPECT_EQ(c.probes[3].width, 1.5);
+  EXPECT_TRUE(c.probes[4].has_region);
+  EXPECT_EQ(c.probes[4].region_max, (Point2{0.98, 1.0}));
+  EXPECT_EQ(c.probes[5].type, "front");
+}
+
+TEST(CaseLoader, MinimalCaseFillsDefaults) {
+  const CaseConfig c = loadCaseFromString(kMinimal, "min.toml");
+  EXPECT_EQ(c.description, "");
+  EXPECT_EQ(c.particles.wall_layers, 3);
+  EXPECT_EQ(c.time.output_interval, 1e-3);
+  EXPECT_EQ(c.time.snapshot_interval, 0.05);
+  EXPECT_EQ(c.time.courant_max, 0.2);
+  EXPECT_EQ(c.time.courant_action, "warn");
+  EXPECT_EQ(c.time.step_min, 1e-7);
+  EXPECT_EQ(c.physics.density, 1001.0);
+  EXPECT_EQ(c.physics.kinematic_viscosity, 1e-6);
+  EXPECT_EQ(c.physics.gravity, (Point2{0.0, -9.81}));
+  const MethodConfig def;
+  EXPECT_EQ(c.method.re_small, def.re_small);
+  EXPECT_EQ(c.method.re_large, def.re_large);
+  EXPECT_EQ(c.method.pressure_gradient, "min");
+  EXPECT_EQ(c.method.source_pnd, "start");
+  EXPECT_EQ(c.method.source_velocity, "predicted");
+  EXPECT_EQ(c.method.compressibility, 1e-8);
+  EXPECT_EQ(c.method.collision, "none");
+  EXPECT_EQ(c.method.ppe_tolerance, 1e-8);
+  EXPECT_EQ(c.method.ppe_max_iterations, 2000);
+  EXPECT_EQ(c.method.ppe_preconditioner, "jacobi");
+  EXPECT_EQ(c.method.neighbor_skin, 0.3);
+  EXPECT_FALSE(c.domain.has_bounds);
+  EXPECT_EQ(c.domain.max_outside_fraction, 0.01);
+  EXPECT_TRUE(c.output.vtk);
+  EXPECT_TRUE(c.output.log_every_step);
+  EXPECT_TRUE(c.bodies.empty());
+  EXPECT_TRUE(c.probes.empty());
+  ASSERT_EQ(c.fluids.size(), 1u);
+  EXPECT_EQ(c.fluids[0].line, 8);
+  EXPECT_EQ(c.fluids[0].shape.line, 10);
+}
+
+TEST(CaseLoader, SyntaxErrorNamesTheLine) {
+  const CaseError e = loadError(doc(R"(
+[case]
+name = "t"
+[time]
+step = 
+end = 1
+)"));
+  EXPECT_EQ(e.file(), "case.toml");
+  EXPECT_EQ(e.line(), 4);
+  EXPECT_EQ(std::string(e.what()).rfind("case.toml:4: TOML syntax error: ", 0), 0u) << e.what();
+  // A table defined twice is a TOML error, reported at the second definition.
+  EXPECT_EQ(loadError(kMinimal + "[time]\n").line(), 11);
+}
+
+TEST(CaseLoader, NotUtf8IsASyntaxError) {
+  const CaseError e = loadError("[case]\nname = \"\xff\xfe\"\n");
+  EXPECT_EQ(e.line(), 2);
+  EXPECT_NE(std::string(e.what()).find("TOML syntax error"), std::string::npos) << e.what();
+}
+
+TEST(CaseLoader, UnknownKeySuggestsTheNearestKey) {
+  EXPECT_CASE_ERROR(kMinimal + "[method]\nre_small = 2.1\nsurface_betta = 0.9\n",
+                    "case.toml:13: unknown key \"surface_betta\" in [method] "
+                    "(did you mean \"surface_beta\"?)");
+  EXPECT_CASE_ERROR(kMinimal + "[output]\nvtk = true\ncolour = \"red\"\n",
+                    "case.toml:13: unknown key \"colour\" in [output]");
+  EXPECT_CASE_ERROR(kMinimal + "[methd]\nre_small = 2.1\n",
+                    "case.toml:11: unknown table [methd] (did you mean \"method\"?)");
+  EXPECT_CASE_ERROR(kMinimal +
+                        "[[probe]]\nname = \"e\"\ntype = \"elevation\"\nx = 0.1\n"
+                        "radius = 2\n",
+                    "case.toml:15: unknown key \"radius\" in [[probe]] "
+                    "(used by type \"pressure\", not \"elevation\")");
+  EXPECT_CASE_ERROR(doc(R"(
+[case]
+name = "t"
+[particles]
+spacing = 0.01
+[time]
+step = 1e-4
+end = 0.1
+[[fluid]]
+name = "water"
+box = { min = [0, 0], mx = [0.5, 0.5] }
+)"),
+                    "case.toml:10: unknown key \"mx\" in fluid.0.box (did you mean \"max\"?)");
+}
+
+TEST(CaseLoader, WrongTypes) {
+  EXPECT_CASE_ERROR(doc(R"(
+[case]
+name = "t"
+[particles]
+spacing = 0.01
+[time]
+step = 1e-4
+end = "1"
+)"),
+                    "case.toml:7: time.end must be a number, got string");
+  EXPECT_CASE_ERROR(kMinimal + "[particles.extra]\n",
+                    "case.toml:11: unknown key \"extra\" in "
+                    "[particles]");
+  EXPECT_CASE_ERROR(kMinimal + "[method]\nppe_max_iterations = 100.0\n",
+                    "case.toml:12: method.ppe_max_iterations must be an integer, got float");
+  EXPECT_CASE_ERROR(kMinimal + "[output]\nvtk = 1\n",
+                    "case.toml:12: output.vtk must be true or false, got integer");
+  EXPECT_CASE_ERROR(kMinimal + "[physics]\ngravity = [0, -9.81, 0]\n",
+                    "case.toml:12: physics.gravity must be an array of 2 numbers [x, y], got an "
+                    "array of 3 elements");
+  EXPECT_CASE_ERROR(kMinimal + "[physics]\ngravity = [0, \"down\"]\n",
+                    "case.toml:12: physics.gravity[1] must be a number, got string");
+  EXPECT_CASE_ERROR("method = 3\n" + kMinimal, "case.toml:1: method must be a table, got integer");
+  EXPECT_CASE_ERROR(kMinimal + "[probe]\nname = \"p\"\n",
+                    "case.toml:11: probe must be an array of tables ([[probe]]), got table");
+}
+
+TEST(CaseLoader, NonFiniteNumbersAreRefused) {
+  EXPECT_CASE_ERROR(kMinimal + "[physics]\ndensity = nan\n",
+                    "case.toml:12: physics.density = nan must be finite");
+  EXPECT_CASE_ERROR(kMinimal + "[physics]\ngravity = [0, -inf]\n",
+                    "case.toml:12: physics.gravity[1] = -inf must be finite");
+  EXPECT_CASE_ERROR(kMinimal + "[[probe]]\nname = \"p\"\ntype = \"elevation\"\nx = inf\n",
+                    "case.toml:14: probe.0.x = inf must be finite");
+}
+
+TEST(CaseLoader, OutOfRangeValues) {
+  EXPECT_CASE_ERROR(doc(R"(
+[case]
+name = "t"
+[particles]
+spacing = -0.001
+)"),
+                    "case.toml:4: particles.spacing = -0.001 must be > 0");
+  EXPECT_CASE_ERROR(doc(R"(
+[case]
+name = "t"
+[particles]
+spacing = 2
+)"),
+                    "case.toml:4: particles.spacing = 2 must be <= 1");
+  EXPECT_CASE_ERROR(doc(R"(
+[case]
+name = "t"
+[particles]
+spacing = 0.01
+[time]
+step = 1e-3
+end = 1e-4
+)"),
+                    "case.toml:7: time.end = 1e-4 must be >= time.step (0.001)");
+  EXPECT_CASE_ERROR(kMinimal + "[method]\nre_small = 3\nre_large = 2.5\n",
+                    "case.toml:13: method.re_large = 2.5 must be >= method.re_small (3)");
+  EXPECT_CASE_ERROR(kMinimal + "[method]\nsurface_beta = 1\n",
+                    "case.toml:12: method.surface_beta = 1 must be < 1");
+  EXPECT_CASE_ERROR(kMinimal + "[method]\nppe_max_iterations = 0\n",
+                    "case.toml:12: method.ppe_max_iterations = 0 must be >= 1");
+  EXPECT_CASE_ERROR(kMinimal + "[domain]\nmax_outside_fraction = 1.5\n",
+                    "case.toml:12: domain.max_outside_fraction = 1.5 must be <= 1");
+  EXPECT_CASE_ERROR(kMinimal +
+                        "[[probe]]\nname = \"p\"\ntype = \"pressure\"\npoint = [0, 0]\n"
+                        "radius = 0\n",
+                    "case.toml:15: probe.0.radius = 0 must be > 0");
+}
+
+TEST(CaseLoader, ParticlesWallLayersAreCheckedAsIntegers) {
+  const std::string head = "[case]\nname = \"t\"\n[particles]\nspacing = 0.01\n";
+  EXPECT_STREQ(loadError(head + "wall_layers = 7\n").what(),
+               "case.toml:5: particles.wall_layers = 7 must be <= 6");
+  EXPECT_STREQ(loadError(head + "wall_layers = 3.0\n").what(),
+               "case.toml:5: particles.wall_layers must be an integer, got float");
+}
+
+TEST(CaseLoader, BadChoiceListsTheValidNames) {
+  EXPECT_CASE_ERROR(kMinimal + "[method]\nre_small = 2.1\npressure_gradient = \"minimum\"\n",
+                    "case.toml:13: method.pressure_gradient = \"minimum\" is not one of "
+                    "\"difference\", \"min\", \"sum\"");
+  EXPECT_CASE_ERROR(kMinimal + "[[probe]]\nname = \"p\"\ntype = \"speed\"\n",
+                    "case.toml:13: probe.0.type = \"speed\" is not one of \"force\", "
+                    "\"pressure\", \"elevation\", \"volume\", \"front\"");
+}
+
+TEST(CaseLoader, MissingRequiredKeys) {
+  EXPECT_CASE_ERROR(doc(R"(
+[case]
+name = "t"
+[particles]
+spacing = 0.01
+
+[time]
+end = 1
+)"),
+                    "case.toml:6: missing required key time.step");
+  EXPECT_CASE_ERROR(doc(R"(
+[case]
+name = "t"
+[particles]
+spacing = 0.01
+)"),
+                    "case.toml:1: missing required key time.step");
+  EXPECT_CASE_ERROR("", "case.toml:1: missing required key case.name");
+  EXPECT_CASE_ERROR(kMinimal + "[[probe]]\nname = \"f\"\ntype = \"force\"\n",
+                    "case.toml:11: missing required key probe.0.body");
+  EXPECT_CASE_ERROR(kMinimal + "[[probe]]\ntype = \"front\"\n",
+                    "case.toml:11: missing required key probe.0.name");
+}
+
+TEST(CaseLoader, GeometryIsChecked) {
+  // No fluid at all.
+  EXPECT_CASE_ERROR(doc(R"(
+[case]
+name = "t"
+[particles]
+spacing = 0.01
+[time]
+step = 1e-4
+end = 0.1
+)"),
+                    "case.toml:1: the case has no [[fluid]]: at least one fluid region is "
+                    "required");
+  const std::string head = doc(R"(
+[case]
+name = "t"
+[particles]
+spacing = 0.01
+[time]
+step = 1e-4
+end = 0.1
+[[fluid]]
+name = "water"
+)");
+  EXPECT_CASE_ERROR(head + "box = { min = [0, 0], max = [0.5, 0] }\n",
+                    "case.toml:10: fluid.0.box: max [0.5, 0] must be > min [0, 0] in both x "
+                    "and y");
+  EXPECT_CASE_ERROR(head + "polygon = [[0, 0], [1, 1], [2, 2]]\n",
+                    "case.toml:10: fluid.0.polygon has zero area");
+  EXPECT_CASE_ERROR(head + "polygon = [[0, 0], [1, 1]]\n",
+                    "case.toml:10: fluid.0.polygon must have at least 3 points, got 2");
+  EXPECT_CASE_ERROR(head, "case.toml:8: fluid \"water\" has no shape: give box or polygon");
+  EXPECT_CASE_ERROR(head +
+                        "box = { min = [0, 0], max = [1, 1] }\npolygon = [[0, 0], [1, 0], "
+                        "[1, 1]]\n",
+                    "case.toml:11: fluid \"water\" has both box and polygon: give exactly one");
+  EXPECT_CASE_ERROR(head + "tank = { min = [0, 0], max = [1, 1] }\n",
+                    "case.toml:10: unknown key \"tank\" in [[fluid]] (a fluid region is "
+                    "exactly one box or polygon)");
+  EXPECT_CASE_ERROR(head +
+                        "box = { min = [0, 0], max = [1, 1] }\n[[fluid]]\nname = \"water\"\n"
+                        "box = { min = [0, 0], max = [1, 1] }\n",
+                    "case.toml:12: fluid name \"water\" is used twice (first at line 8)");
+  EXPECT_CASE_ERROR(head + "box = { min = [0, 0], max = [1, 1] }\n[[body]]\nname = \"b\"\n",
+                    "case.toml:11: body \"b\" has no shape: give box, tank, polygon or shapes");
+}
+
+TEST(CaseLoader, FluidMustLieInsideTheTankAndDomain) {
+  const std::string tank = doc(R"(
+[case]
+name = "t"
+[particles]
+spacing = 0.01
+[time]
+step = 1e-4
+end = 0.1
+[[body]]
+name = "tank"
+tank = { min = [0, 0], max = [0.5, 0.45] }
+[[fluid]]
+name = "water"
+)");
+  EXPECT_CASE_ERROR(tank + "box = { min = [0, 0], max = [0.6, 0.3] }\n",
+                    "case.toml:13: fluid \"water\" extends outside the tank \"tank\" "
+                    "(x 0.00..0.60 vs 0.00..0.50)");
+  EXPECT_CASE_ERROR(tank + "polygon = [[0.1, 0], [0.4, 0], [0.2, 0.5]]\n",
+                    "case.toml:13: fluid \"water\" extends outside the tank \"tank\" "
+                    "(y 0.00..0.50 vs 0.00..0.45)");
+  // Flush with the walls is inside; a difference beyond the tolerance shows more decimals.
+  EXPECT_NO_THROW(loadCaseFromString(tank + "box = { min = [0, 0], max = [0.5, 0.3] }\n", "t"));
+  EXPECT_CASE_ERROR(tank + "box = { min = [0, 0], max = [0.5001, 0.3] }\n",
+                    "case.toml:13: fluid \"water\" extends outside the tank \"tank\" "
+                    "(x 0.0000..0.5001 vs 0.0000..0.5000)");
+  // Inside the union of two tanks: each fluid in one of them.
+  EXPECT_NO_THROW(loadCaseFromString(
+      tank + "box = { min = [0, 0], max = [0.5, 0.3] }\n[[body]]\nname = \"t2\"\n"
+             "tank = { min = [1, 0], max = [2, 1] }\n[[fluid]]\nname = \"w2\"\n"
+             "box = { min = [1.2, 0], max = [1.8, 0.5] }\n",
+      "t"));
+  EXPECT_CASE_ERROR(kMinimal + "[domain]\nmin = [0, 0]\nmax = [1, 0.4]\n",
+                    "case.toml:10: fluid \"water\" extends outside the domain "
+                    "(y 0.00..0.50 vs 0.00..0.40)");
+  EXPECT_CASE_ERROR(kMinimal + "[domain]\nmin = [0, 0]\n",
+                    "case.toml:12: domain.min and domain.max must be given together");
+}
+
+TEST(CaseLoader, ProbesAreChecked) {
+  const std::string tank = kMinimal +
+                           "[[body]]\nname = \"tank\"\ntank = { min = [0, 0], max = "
+                           "[1, 1] }\n";  // lines 11-13
+  EXPECT_CASE_ERROR(tank + "[[probe]]\nname = \"f\"\ntype = \"force\"\nbody = \"deck\"\n",
+                    "case.toml:17: probe \"f\": there is no [[body]] named \"deck\" "
+                    "(bodies: \"tank\")");
+  EXPECT_CASE_ERROR(tank + "[[probe]]\nname = \"a b\"\ntype = \"front\"\n",
+                    "case.toml:15: probe.0.name = \"a b\" may hold only letters, digits and _ . "
+                    "- (it becomes a file name)");
+  EXPECT_CASE_ERROR(tank +
+                        "[[probe]]\nname = \"p\"\ntype = \"front\"\n"
+                        "[[probe]]\nname = \"p\"\ntype = \"front\"\n",
+                    "case.toml:18: probe name \"p\" is used twice (first at line 14)");
+  EXPECT_CASE_ERROR(tank + "[[probe]]\nname = \"v\"\ntype = \"volume\"\n",
+                    "case.toml:14: missing required key probe.0.region");
+  EXPECT_CASE_ERROR(tank +
+                        "[[probe]]\nname = \"v\"\ntype = \"volume\"\n"
+                        "region = { min = [0, 0] }\n",
+                    "case.toml:17: missing required key probe.0.region.max");
+}
+
+TEST(CaseLoader, MissingFileAndOversizedText) {
+  try {
+    loadCase("/nonexistent/dir/case.toml");
+    FAIL() << "expected a CaseError";
+  } catch (const CaseError& e) {
+    EXPECT_STREQ(e.what(),
+                 "/nonexistent/dir/case.toml:0: cannot open case file (No such file or "
+                 "directory)");
+    EXPECT_EQ(e.line(), 0);
+  }
+  const std::string dir = std::filesystem::temp_directory_path().string();
+  try {
+    loadCase(dir);
+    FAIL() << "expected a CaseError";
+  } catch (const CaseError& e) {
+    EXPECT_EQ(std::string(e.what()), dir + ":0: cannot open case file (Is a directory)");
+  }
+  const std::string huge(16u * 1024 * 1024 + 1, ' ');
+  const CaseError e = loadError(huge);
+  EXPECT_STREQ(e.what(),
+               "case.toml:0: case file is too large (16777217 bytes; the limit is 16 MiB)");
+}
+
+TEST(CaseLoader, LoadsFromAFile) {
+  const auto path = std::filesystem::temp_directory_path() / "greenmps_test_case_loader.toml";
+  {
+    std::ofstream out(path);
+    out << kMinimal;
+  }
+  const CaseConfig c = loadCase(path.string(), {"time.end=0.2"});
+  EXPECT_EQ(c.source_file, path.string());
+  EXPECT_EQ(c.time.end, 0.2);
+  std::filesystem::remove(path);
+}
+
+TEST(CaseLoader, OverridesAreAppliedBeforeValidation) {
+  const CaseConfig c = loadCaseFromString(
+      kRich, "rich.toml",
+      {"time.end=0.5", "method.pressure_gradient=sum", "particles.spacing=2e-3",
+       "physics.gravity=[0,-1]", "probe.2.radius=2.5", "fluid.1.velocity = [1, 0]",
+       "case.description=bare words", "output.vtk=true", "fluid.0.box.max.1=0.25"});
+  EXPECT_EQ(c.time.end, 0.5);
+  EXPECT_EQ(c.method.pressure_gradient, "sum");
+  EXPECT_EQ(c.particles.spacing, 2e-3);
+  EXPECT_EQ(c.physics.gravity, (Point2{0.0, -1.0}));
+  EXPECT_EQ(c.probes[2].radius, 2.5);
+  EXPECT_EQ(c.fluids[1].velocity, (Point2{1.0, 0.0}));
+  EXPECT_EQ(c.description, "bare words");
+  EXPECT_TRUE(c.output.vtk);
+  EXPECT_EQ(c.fluids[0].shape.max, (Point2{0.3, 0.25}));
+  // A table that the file lacks is created.
+  const CaseConfig m = loadCaseFromString(kMinimal, "m.toml", {"method.collision=koshizuka"});
+  EXPECT_EQ(m.method.collision, "koshizuka");
+}
+
+TEST(CaseLoader, OverrideErrorsNameTheOverride) {
+  auto what = [](const std::vector<std::string>& overrides) {
+    try {
+      loadCaseFromString(kRich, "rich.toml", overrides);
+    } catch (const CaseError& e) {
+      EXPECT_EQ(e.line(), 0);
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(what({"time.end=abc"}), "--set time.end=abc:0: time.end must be a number, got string");
+  EXPECT_EQ(what({"method.pressure_gradiant=sum"}),
+            "--set method.pressure_gradiant=sum:0: unknown key \"pressure_gradiant\" in [method] "
+            "(did you mean \"pressure_gradient\"?)");
+  EXPECT_EQ(what({"method.pressure_gradient=minimum"}),
+            "--set method.pressure_gradient=minimum:0: method.pressure_gradient = \"minimum\" is "
+            "not one of \"difference\", \"min\", \"sum\"");
+  EXPECT_EQ(what({"particles.spacing=-1"}),
+            "--set particles.spacing=-1:0: particles.spacing = -1 must be > 0");
+  EXPECT_EQ(what({"probe.3.radius=2"}),
+            "--set probe.3.radius=2:0: unknown key \"radius\" in [[probe]] (used by type "
+            "\"pressure\", not \"elevation\")");
+  EXPECT_EQ(what({"time.end"}),
+            "--set time.end:0: an override must be KEY=VALUE, e.g. time.end=0.5");
+  EXPECT_EQ(
+      what({"probe.9.radius=2"}),
+      "--set probe.9.radius=2:0: cannot set probe.9.radius: probe has 6 element(s), no index 9");
+  EXPECT_EQ(what({"time.end.x=1"}),
+            "--set time.end.x=1:0: cannot set time.end.x: time.end is an integer, not a table");
+  EXPECT_EQ(what({"fluid.0.box={min=[0,0],max=[2,0.3]}"}),
+            "--set fluid.0.box={min=[0,0],max=[2,0.3]}:0: fluid \"reservoir\" extends outside "
+            "the domain (x 0.00..2.00 vs -0.10..1.10)");
+  EXPECT_EQ(what({"probe.1.region.min=[0,0]"}),
+            "--set probe.1.region.min=[0,0]:0: missing required key probe.1.region.max");
+  EXPECT_EQ(what({"body.5.name=x"}),
+            "--set body.5.name=x:0: cannot set body.5.name: body has 2 element(s), no index 5");
+  // With several overrides, the one that is wrong is named.
+  EXPECT_EQ(what({"time.end=0.5", "method.re_small=1"}),
+            "--set method.re_small=1:0: method.re_small = 1 must be >= 1.5");
+}
+
+/// Every field except the source lines, which differ between the file and its re-serialisation.
+void expectEqualCases(const CaseConfig& a, const CaseConfig& b) {
+  EXPECT_EQ(a.name, b.name);
+  EXPECT_EQ(a.description, b.description);
+  EXPECT_EQ(a.particles.spacing, b.particles.spacing);
+  EXPECT_EQ(a.particles.wall_layers, b.particles.wall_layers);
+  EXPECT_EQ(a.time.step, b.time.step);
+  EXPECT_EQ(a.time.end, b.time.end);
+  EXPECT_EQ(a.time.output_interval, b.time.output_interval);
+  EXPECT_EQ(a.time.snapshot_interval, b.time.snapshot_interval);
+  EXPECT_EQ(a.time.courant_max, b.time.courant_max);
+  EXPECT_EQ(a.time.courant_action, b.time.courant_action);
+  EXPECT_EQ(a.time.step_min, b.time.step_min);
+  EXPECT_EQ(a.physics.density, b.physics.density);
+  EXPECT_EQ(a.physics.kinematic_viscosity, b.physics.kinematic_viscosity);
+  EXPECT_EQ(a.physics.gravity, b.physics.gravity);
+  const MethodConfig& m = a.method;
+  const MethodConfig& n = b.method;
+  EXPECT_EQ(m.re_small, n.re_small);
+  EXPECT_EQ(m.re_large, n.re_large);
+  EXPECT_EQ(m.pressure_gradient, n.pressure_gradient);
+  EXPECT_EQ(m.source_pnd, n.source_pnd);
+  EXPECT_EQ(m.source_velocity, n.source_velocity);
+  EXPECT_EQ(m.compressibility, n.compressibility);
+  EXPECT_EQ(m.disturbance_speed, n.disturbance_speed);
+  EXPECT_EQ(m.surface_beta, n.surface_beta);
+  EXPECT_EQ(m.surface_delta, n.surface_delta);
+  EXPECT_EQ(m.dummy_in_gradient, n.dummy_in_gradient);
+  EXPECT_EQ(m.collision, n.collision);
+  EXPECT_EQ(m.collision_distance, n.collision_distance);
+  EXPECT_EQ(m.collision_restitution, n.collision_restitution);
+  EXPECT_EQ(m.ppe_tolerance, n.ppe_tolerance);
+  EXPECT_EQ(m.ppe_max_iterations, n.ppe_max_iterations);
+  EXPECT_EQ(m.ppe_preconditioner, n.ppe_preconditioner);
+  EXPECT_EQ(m.neighbor_skin, n.neighbor_skin);
+  EXPECT_EQ(a.domain.has_bounds, b.domain.has_bounds);
+  EXPECT_EQ(a.domain.min, b.domain.min);
+  EXPECT_EQ(a.domain.max, b.domain.max);
+  EXPECT_EQ(a.domain.max_outside_fraction, b.domain.max_outside_fraction);
+  EXPECT_EQ(a.output.vtk, b.output.vtk);
+  EXPECT_EQ(a.output.log_every_step, b.output.log_every_step);
+  auto expectEqualShapes = [](const Shape& s, const Shape& t) {
+    EXPECT_EQ(s.kind, t.kind);
+    EXPECT_EQ(s.min, t.min);
+    EXPECT_EQ(s.max, t.max);
+    EXPECT_EQ(s.points, t.points);
+  };
+  ASSERT_EQ(a.fluids.size(), b.fluids.size());
+  for (std::size_t i = 0; i < a.fluids.size(); ++i) {
+    EXPECT_EQ(a.fluids[i].name, b.fluids[i].name);
+    EXPECT_EQ(a.fluids[i].velocity, b.fluids[i].velocity);
+    expectEqualShapes(a.fluids[i].shape, b.fluids[i].shape);
+  }
+  ASSERT_EQ(a.bodies.size(), b.bodies.size());
+  for (std::size_t i = 0; i < a.bodies.size(); ++i) {
+    EXPECT_EQ(a.bodies[i].name, b.bodies[i].name);
+    ASSERT_EQ(a.bodies[i].shapes.size(), b.bodies[i].shapes.size());
+    for (std::size_t j = 0; j < a.bodies[i].shapes.size(); ++j) {
+      expectEqualShapes(a.bodies[i].shapes[j], b.bodies[i].shapes[j]);
+    }
+  }
+  ASSERT_EQ(a.probes.size(), b.probes.size());
+  for (std::size_t i = 0; i < a.probes.size(); ++i) {
+    const ProbeConfig& p = a.probes[i];
+    const ProbeConfig& q = b.probes[i];
+    EXPECT_EQ(p.name, q.name);
+    EXPECT_EQ(p.type, q.type);
+    EXPECT_EQ(p.body, q.body);
+    EXPECT_EQ(p.has_region, q.has_region);
+    EXPECT_EQ(p.region_min, q.region_min);
+    EXPECT_EQ(p.region_max, q.region_max);
+    EXPECT_EQ(p.point, q.point);
+    EXPECT_EQ(p.from, q.from);
+    EXPECT_EQ(p.radius, q.radius);
+    EXPECT_EQ(p.x, q.x);
+    EXPECT_EQ(p.width, q.width);
+  }
+}
+
+TEST(CaseLoader, CaseToTomlRoundTripsExactly) {
+  CaseConfig c = loadCaseFromString(kRich, "rich.toml");
+  // Doubles with no short decimal form, and text that needs escaping.
+  c.time.step = 1.0 / 3.0 * 1e-4;
+  c.physics.gravity = {0.1 + 0.2, -9.81 * 1.0000001};
+  c.physics.density = 1001.0;
+  c.fluids[1].velocity = {-0.0, 5e-324};
+  c.description = "quote \" backslash \\ tab \t newline \n unicode \xc3\xa9 \x01";
+  const std::string text = caseToToml(c);
+  const CaseConfig back = loadCaseFromString(text, "as-run.toml");
+  expectEqualCases(c, back);
+  EXPECT_EQ(std::signbit(back.fluids[1].velocity[0]), true);
+  // Shortest form: what the user wrote comes back as written.
+  EXPECT_NE(text.find("\nspacing = 0.001875\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("\ndensity = 1001.0\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("\nppe_tolerance = 1e-9\n"), std::string::npos) << text;
+  // Serialising the re-read case gives the same text.
+  EXPECT_EQ(caseToToml(back), text);
+}
+
+TEST(CaseLoader, CaseToTomlWritesDefaults) {
+  const CaseConfig c = loadCaseFromString(kMinimal, "min.toml");
+  const std::string text = caseToToml(c);
+  for (const char* key : {"wall_layers = 3", "courant_action = \"warn\"", "re_large = 4.0",
+                          "ppe_max_iterations = 2000", "max_outside_fraction = 0.01",
+                          "log_every_step = true", "gravity = [0.0, -9.81]"}) {
+    EXPECT_NE(text.find(key), std::string::npos) << key << " missing from\n" << text;
+  }
+  EXPECT_EQ(text.find("[domain]\nmin"), std::string::npos);  // no bounds were given
+  expectEqualCases(c, loadCaseFromString(text, "as-run.toml"));
+}
+
+}  // namespace
+}  // namespace greenmps

@@ -1,0 +1,146 @@
+// The lattice builder (kinds, layers, body ids, no overlaps, face areas) and the probes on
+// hand-checkable configurations.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "geometry.hpp"
+#include "neighbors.hpp"
+#include "probes.hpp"
+#include "test_helpers.hpp"
+
+using namespace greenmps;
+
+TEST(Geometry, TankCountsLayersAndIds) {
+  // Interior 0.1 × 0.06 m at l0 = 5 mm: 20 × 12 nodes; water 0.04 deep: 20 × 8 fluid.
+  // Three layers: walls left/right 3 × 12 each, floor 3 × (20 + 6) → 72 + 78 = 150 solid;
+  // the layer touching the interior (plus the inner corners) is wall: 12 + 12 + 20 + 2 = 46.
+  const auto c = test::tankCase(0.1, 0.04, 0.06, 0.005);
+  const Particles<2> p = buildParticles(c);
+  EXPECT_EQ(p.count(Kind::fluid), 160u);
+  EXPECT_EQ(p.count(Kind::wall) + p.count(Kind::dummy), 150u);
+  EXPECT_EQ(p.count(Kind::wall), 46u);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    EXPECT_EQ(p.body[i], p.kind[i] == Kind::fluid ? -1 : 0);
+    if (p.kind[i] != Kind::wall) {
+      EXPECT_EQ(p.area[i].norm(), 0.0);
+    }
+  }
+}
+
+TEST(Geometry, NoOverlappingParticles) {
+  const auto c = test::tankCase(0.1, 0.04, 0.06, 0.005);
+  const Particles<2> p = buildParticles(c);
+  NeighborList<2> nl(0.005 * 0.999, 0.0);
+  nl.build(p);
+  EXPECT_EQ(nl.entries(), 0u);  // nothing closer than l0
+}
+
+TEST(Geometry, WallFaceAreasSumToWettedLengths) {
+  // Face areas point from the body into the interior; summed over the tank they give the
+  // interior perimeter: left wall +x·H_top, right wall −x·H_top, floor +y·W.
+  const auto c = test::tankCase(0.1, 0.04, 0.06, 0.005);
+  const Particles<2> p = buildParticles(c);
+  double left = 0, right = 0, floor = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.kind[i] != Kind::wall) continue;
+    if (p.area[i][0] > 0) left += p.area[i][0];
+    if (p.area[i][0] < 0) right -= p.area[i][0];
+    floor += p.area[i][1];
+  }
+  // The wall tops lie on the lattice edge, which counts as solid: they expose no face.
+  EXPECT_NEAR(left, 0.06, 1e-12);
+  EXPECT_NEAR(right, 0.06, 1e-12);
+  EXPECT_NEAR(floor, 0.1, 1e-12);
+}
+
+TEST(Geometry, ThinPlateHasWallOnBothFaces) {
+  // A 15 mm plate at l0 = 5 mm standing in the water: 3 nodes thick → wall, dummy, wall.
+  auto c = test::tankCase(0.2, 0.1, 0.15, 0.005);
+  Body plate;
+  plate.name = "plate";
+  Shape s;
+  s.kind = "box";
+  s.min = {0.1, 0.0};
+  s.max = {0.115, 0.08};
+  plate.shapes.push_back(s);
+  c.bodies.push_back(plate);
+  const Particles<2> p = buildParticles(c);
+  int wall_left = 0, wall_right = 0, dummy_mid = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.body[i] != 1 || p.position[i][1] > 0.07 || p.position[i][1] < 0.01) continue;
+    const double x = p.position[i][0];
+    if (std::abs(x - 0.1025) < 1e-9) wall_left += p.kind[i] == Kind::wall;
+    if (std::abs(x - 0.1125) < 1e-9) wall_right += p.kind[i] == Kind::wall;
+    if (std::abs(x - 0.1075) < 1e-9) dummy_mid += p.kind[i] == Kind::dummy;
+  }
+  EXPECT_EQ(wall_left, 12);
+  EXPECT_EQ(wall_right, 12);
+  EXPECT_EQ(dummy_mid, 12);
+}
+
+TEST(Geometry, EmptyFluidRegionIsRefused) {
+  auto c = test::tankCase(0.1, 0.001, 0.06, 0.005);  // thinner than l0 / 2
+  EXPECT_THROW(buildParticles(c), GeometryError);
+}
+
+namespace {
+CaseConfig probeCase() {
+  auto c = test::tankCase(0.1, 0.04, 0.06, 0.005);
+  return c;
+}
+ProbeConfig probe(const std::string& type) {
+  ProbeConfig pc;
+  pc.name = type;
+  pc.type = type;
+  return pc;
+}
+}  // namespace
+
+TEST(Probes, ForceIsPressureTimesFaceArea) {
+  const auto c = probeCase();
+  Particles<2> p = buildParticles(c);
+  // Uniform pressure 100 Pa on every wall particle: the right wall (area −x, 0.06 m) is
+  // pushed by +6 N/m in x; restricted to x > 0.1 only that wall counts.
+  for (std::size_t i = 0; i < p.size(); ++i) p.pressure[i] = p.kind[i] == Kind::wall ? 100 : 0;
+  ProbeConfig pc = probe("force");
+  pc.body = "tank";
+  pc.has_region = true;
+  pc.region_min = {0.1, -1.0};
+  pc.region_max = {1.0, 1.0};
+  const auto f = createProbe<2>(pc, c)->sample(p);
+  ASSERT_EQ(f.size(), 3u);
+  EXPECT_NEAR(f[0], 100 * 0.06, 1e-9);  // 6 N/m
+  EXPECT_NEAR(f[1], 0.0, 1e-12);        // no vertical face on the right wall
+  EXPECT_NEAR(f[2], std::hypot(f[0], f[1]), 1e-12);
+}
+
+TEST(Probes, PressureIsShepardAverageOfChosenKinds) {
+  const auto c = probeCase();
+  Particles<2> p = buildParticles(c);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    p.pressure[i] = p.kind[i] == Kind::fluid ? 1000.0 * (0.04 - p.position[i][1]) : 7.0;
+  ProbeConfig pc = probe("pressure");
+  pc.point = {0.05, 0.02};  // a lattice node corner: symmetric neighbourhood
+  pc.from = "fluid";
+  // Linear field, symmetric weights about the point → exact value 1000 (0.04 − 0.02).
+  EXPECT_NEAR(createProbe<2>(pc, c)->sample(p)[0], 20.0, 1e-9);
+  pc.from = "wall";
+  pc.point = {-0.0025, 0.03};
+  EXPECT_NEAR(createProbe<2>(pc, c)->sample(p)[0], 7.0, 1e-12);
+}
+
+TEST(Probes, VolumeElevationAndFront) {
+  const auto c = probeCase();
+  const Particles<2> p = buildParticles(c);
+  ProbeConfig v = probe("volume");
+  v.has_region = true;
+  v.region_min = {0.0, 0.0};
+  v.region_max = {0.05, 1.0};
+  EXPECT_NEAR(createProbe<2>(v, c)->sample(p)[0], 0.05 * 0.04, 1e-12);
+  ProbeConfig e = probe("elevation");
+  e.x = 0.03;
+  EXPECT_NEAR(createProbe<2>(e, c)->sample(p)[0], 0.04, 1e-12);
+  ProbeConfig fr = probe("front");
+  EXPECT_NEAR(createProbe<2>(fr, c)->sample(p)[0], 0.1, 1e-12);
+}

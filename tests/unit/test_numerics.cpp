@@ -1,0 +1,183 @@
+// Kernel constants, neighbour search, operators and free-surface detection against
+// lattice sums, brute force and analytic fields.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <set>
+
+#include "kernel.hpp"
+#include "neighbors.hpp"
+#include "operators.hpp"
+#include "test_helpers.hpp"
+
+using namespace greenmps;
+
+// SPEC §2 check values (4 decimals given there; the sums are exact, so 1e-4 is the
+// precision of the quoted numbers, not a loosened tolerance).
+TEST(Lattice, SmallRadiusMatchesSpec) {
+  const auto c = latticeConstants<2>(2.1, 1.0);
+  EXPECT_NEAR(c.pnd0, 6.5397, 1e-4);
+  EXPECT_EQ(c.neighbours, 12);
+  EXPECT_NEAR(c.lambda0, 1.3884, 1e-4);
+}
+
+TEST(Lattice, LargeRadiusMatchesSpec) {
+  const auto c = latticeConstants<2>(4.0, 1.0);
+  EXPECT_NEAR(c.pnd0, 35.6092, 1e-4);
+  EXPECT_NEAR(c.lambda0, 3.7071, 1e-4);
+}
+
+TEST(Lattice, ScalesWithSpacing) {
+  // pnd0 is dimensionless and λ0 scales with l0²: w depends only on r/r_e.
+  const auto a = latticeConstants<2>(4.0, 1.0);
+  const auto b = latticeConstants<2>(4.0 * 0.003, 0.003);
+  EXPECT_NEAR(a.pnd0, b.pnd0, 1e-9);
+  EXPECT_NEAR(a.lambda0 * 0.003 * 0.003, b.lambda0, 1e-15);
+}
+
+namespace {
+std::set<std::pair<int, int>> bruteForcePairs(const Particles<2>& p, double h) {
+  std::set<std::pair<int, int>> s;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.kind[i] == Kind::dummy) continue;
+    for (std::size_t j = 0; j < p.size(); ++j)
+      if (i != j && (p.position[j] - p.position[i]).squaredNorm() < h * h)
+        s.insert({static_cast<int>(i), static_cast<int>(j)});
+  }
+  return s;
+}
+std::set<std::pair<int, int>> listPairs(const Particles<2>& p, const NeighborList<2>& nl) {
+  std::set<std::pair<int, int>> s;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (const auto* j = nl.begin(i); j != nl.end(i); ++j) s.insert({static_cast<int>(i), *j});
+  return s;
+}
+}  // namespace
+
+TEST(Neighbours, RandomPointsEqualBruteForce) {
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Particles<2> p;
+  for (int k = 0; k < 1500; ++k)
+    p.add(Vec<2>(u(rng), 0.5 * u(rng)), k % 7 == 0 ? Kind::dummy : Kind::fluid, -1);
+  NeighborList<2> nl(0.04, 0.01);
+  nl.build(p);
+  EXPECT_EQ(listPairs(p, nl), bruteForcePairs(p, 0.05));
+}
+
+TEST(Neighbours, CellEdgeAndCutoffCases) {
+  // Points exactly on cell edges (multiples of h from the box corner) and pairs just inside
+  // and just outside the cut-off h: r < h is a neighbour, r = h is not.
+  const double h = 0.1;
+  Particles<2> p;
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 3; ++j) p.add(Vec<2>(i * h, j * h), Kind::fluid, -1);
+  p.add(Vec<2>(0.25, 0.0), Kind::fluid, -1);
+  p.add(Vec<2>(0.25 + h * (1 - 1e-12), 0.0), Kind::fluid, -1);
+  p.add(Vec<2>(0.25, 0.05), Kind::wall, 0);
+  p.add(Vec<2>(0.25, 0.05 + h * (1 + 1e-12)), Kind::wall, 0);
+  NeighborList<2> nl(0.08, 0.02);
+  nl.build(p);
+  EXPECT_EQ(listPairs(p, nl), bruteForcePairs(p, h));
+}
+
+TEST(Neighbours, RebuildsOnlyPastHalfSkin) {
+  Particles<2> p = test::fluidBlock(10, 10, 0.01);
+  NeighborList<2> nl(0.04, 0.004);
+  EXPECT_TRUE(nl.update(p));
+  p.position[3][0] += 0.0019;  // < skin/2
+  EXPECT_FALSE(nl.update(p));
+  p.position[3][0] += 0.0002;  // now 0.0021 > skin/2
+  EXPECT_TRUE(nl.update(p));
+  EXPECT_EQ(nl.builds(), 2);
+}
+
+namespace {
+// A 41 × 41 lattice; the centre particle has a full neighbourhood for r_e ≤ 4 l0.
+struct LatticeFixture {
+  double l0 = 0.01;
+  Particles<2> p = test::fluidBlock(41, 41, 0.01);
+  NeighborList<2> nl{4.0 * 0.01, 0.0};
+  std::size_t centre = 20 * 41 + 20;
+  LatticeFixture() { nl.build(p); }
+};
+}  // namespace
+
+TEST(Operators, LaplacianOfQuadraticIsExactOnLattice) {
+  // φ = x² + 3y²: ∇²φ = 8. On a full symmetric lattice the MPS Laplacian with λ0 from the
+  // same lattice reproduces quadratics exactly (odd moments vanish).
+  LatticeFixture f;
+  std::vector<double> phi(f.p.size());
+  for (std::size_t i = 0; i < phi.size(); ++i) {
+    const auto& x = f.p.position[i];
+    phi[i] = x[0] * x[0] + 3.0 * x[1] * x[1];
+  }
+  for (double re_l0 : {2.1, 4.0}) {
+    const auto c = latticeConstants<2>(re_l0 * f.l0, f.l0);
+    EXPECT_NEAR(laplacianAt(f.p, f.nl, phi, f.centre, re_l0 * f.l0, c.lambda0, c.pnd0), 8.0,
+                1e-9);
+  }
+}
+
+TEST(Operators, GradientOfLinearIsExactOnLattice) {
+  LatticeFixture f;
+  std::vector<double> phi(f.p.size());
+  for (std::size_t i = 0; i < phi.size(); ++i)
+    phi[i] = 2.0 * f.p.position[i][0] - 5.0 * f.p.position[i][1] + 1.0;
+  for (double re_l0 : {2.1, 4.0}) {
+    const auto c = latticeConstants<2>(re_l0 * f.l0, f.l0);
+    const Vec<2> g = gradientAt(f.p, f.nl, phi, f.centre, re_l0 * f.l0, c.pnd0);
+    EXPECT_NEAR(g[0], 2.0, 1e-9);
+    EXPECT_NEAR(g[1], -5.0, 1e-9);
+  }
+}
+
+TEST(Operators, DivergenceOfLinearFieldIsExactOnLattice) {
+  LatticeFixture f;
+  std::vector<Vec<2>> u(f.p.size());
+  for (std::size_t i = 0; i < u.size(); ++i)
+    u[i] = Vec<2>(3.0 * f.p.position[i][0], -1.0 * f.p.position[i][1]);  // ∇·u = 2
+  const auto c = latticeConstants<2>(2.1 * f.l0, f.l0);
+  EXPECT_NEAR(divergenceAt(f.p, f.nl, u, f.centre, 2.1 * f.l0, c.pnd0), 2.0, 1e-9);
+}
+
+TEST(FreeSurface, CentroidDeviationMatchesLatticeValues) {
+  // Half-plane of fluid, 30 columns × 12 rows; top row is the flat surface. SPEC §2:
+  // σ = 0 inside, ≈ 0.49 l0 on the surface, ≈ 0.015 l0 one layer below. The exact lattice
+  // sums are 2.1698/4.4198 = 0.4909 and 0.1/6.4897 = 0.0154.
+  const double l0 = 0.01;
+  const double re = 2.1 * l0;
+  Particles<2> p = test::fluidBlock(30, 12, l0);
+  NeighborList<2> nl(re, 0.0);
+  nl.build(p);
+  const std::size_t top = 11 * 30 + 15, below = 10 * 30 + 15, inside = 5 * 30 + 15;
+  EXPECT_NEAR(centroidDeviation(p, nl, top, re) / l0, 0.4909, 1e-4);
+  EXPECT_NEAR(centroidDeviation(p, nl, below, re) / l0, 0.0154, 1e-4);
+  EXPECT_NEAR(centroidDeviation(p, nl, inside, re) / l0, 0.0, 1e-12);
+
+  std::vector<double> pnd;
+  computePnd(p, nl, re, pnd);
+  const double pnd0 = latticeConstants<2>(re, l0).pnd0;
+  detectFreeSurface(p, nl, pnd, re, pnd0, 0.98, 0.2 * l0);
+  EXPECT_EQ(p.surface[top], 1);
+  EXPECT_EQ(p.surface[below], 0);
+  EXPECT_EQ(p.surface[inside], 0);
+  // The surface row fails the pnd test (4.4198 < β pnd0 = 6.409); the row below passes it.
+  EXPECT_NEAR(pnd[top], 4.4198, 1e-4);
+  EXPECT_GT(pnd[below], 0.98 * pnd0);
+}
+
+TEST(FreeSurface, IsolatedParticleIsSurface) {
+  Particles<2> p;
+  p.add(Vec<2>(0.0, 0.0), Kind::fluid, -1);
+  p.add(Vec<2>(0.01, 0.0), Kind::fluid, -1);
+  NeighborList<2> nl(0.021, 0.0);
+  nl.build(p);
+  std::vector<double> pnd;
+  computePnd(p, nl, 0.021, pnd);
+  detectFreeSurface(p, nl, pnd, 0.021, 6.5397, 0.98, 0.002);
+  EXPECT_EQ(p.surface[0], 1);
+  EXPECT_EQ(p.surface[1], 1);
+}

@@ -1,0 +1,99 @@
+// The PPE matrix is symmetric positive definite, and the PCG solve agrees with a direct
+// (Eigen LDLᵀ) solve of the same system.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <Eigen/Sparse>
+#include <random>
+
+#include "geometry.hpp"
+#include "operators.hpp"
+#include "ppe.hpp"
+#include "solver.hpp"
+#include "test_helpers.hpp"
+
+using namespace greenmps;
+
+namespace {
+struct PpeFixture {
+  CaseConfig config = test::tankCase(0.1, 0.04, 0.06, 0.005);
+  Particles<2> p = buildParticles(config);
+  MpsSolver<2> solver{config};
+  PpeFixture() {
+    solver.initialize(p);
+    solver.step(p, 1e-4);
+  }
+  Eigen::SparseMatrix<double> eigenMatrix() const {
+    const CsrMatrix& a = solver.lastMatrix();
+    std::vector<Eigen::Triplet<double>> t;
+    for (std::size_t i = 0; i < a.rows; ++i)
+      for (std::uint32_t k = a.start[i]; k < a.start[i + 1]; ++k)
+        t.emplace_back(static_cast<int>(i), a.col[k], a.val[k]);
+    Eigen::SparseMatrix<double> m(static_cast<long>(a.rows), static_cast<long>(a.rows));
+    m.setFromTriplets(t.begin(), t.end());
+    return m;
+  }
+};
+}  // namespace
+
+TEST(Ppe, MatrixIsSymmetricPositiveDefinite) {
+  PpeFixture f;
+  const Eigen::MatrixXd a(f.eigenMatrix());
+  ASSERT_GT(a.rows(), 50);
+  EXPECT_LT((a - a.transpose()).cwiseAbs().maxCoeff(), 1e-12 * a.cwiseAbs().maxCoeff());
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(a);
+  const double lo = eig.eigenvalues().minCoeff();
+  const double hi = eig.eigenvalues().maxCoeff();
+  EXPECT_GT(lo, 0.0);
+  // SPEC §2: the compressibility term bounds the condition number (≈ 400–600 at the
+  // paper's Δt); at this small Δt = 1e-4 s and l0 = 5 mm it must stay in that order.
+  EXPECT_LT(hi / lo, 5000.0);
+}
+
+TEST(Ppe, ConjugateGradientMatchesDirectSolve) {
+  PpeFixture f;
+  const CsrMatrix& a = f.solver.lastMatrix();
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::vector<double> b(a.rows), x(a.rows, 0.0);
+  for (auto& v : b) v = n(rng);
+  CgWorkspace w;
+  const CgResult r = solveCg(a, b, x, 1e-12, 5000, "jacobi", w);
+  EXPECT_TRUE(r.converged);
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(f.eigenMatrix());
+  const Eigen::VectorXd ref = ldlt.solve(Eigen::Map<Eigen::VectorXd>(b.data(), b.size()));
+  const Eigen::VectorXd got = Eigen::Map<Eigen::VectorXd>(x.data(), x.size());
+  // ‖x − x_ref‖/‖x_ref‖ ≤ κ · tol: κ < 5000 (test above), tol 1e-12.
+  EXPECT_LT((got - ref).norm() / ref.norm(), 5e-9);
+}
+
+TEST(Ppe, WarmStartFromSolutionNeedsNoIteration) {
+  PpeFixture f;
+  const CsrMatrix& a = f.solver.lastMatrix();
+  std::vector<double> b(a.rows, 1.0), x(a.rows, 0.0);
+  CgWorkspace w;
+  solveCg(a, b, x, 1e-10, 5000, "jacobi", w);
+  const CgResult again = solveCg(a, b, x, 1e-10, 5000, "jacobi", w);
+  EXPECT_EQ(again.iterations, 0);
+}
+
+TEST(Ppe, DummyParticlesHaveNoEquationAndSurfaceIsDirichlet) {
+  PpeFixture f;
+  std::vector<std::int32_t> unknown_of, particle_of;
+  numberUnknowns(f.p, unknown_of, particle_of);
+  std::size_t dummies = 0, surface = 0;
+  for (std::size_t i = 0; i < f.p.size(); ++i) {
+    if (f.p.kind[i] == Kind::dummy) {
+      ++dummies;
+      EXPECT_EQ(unknown_of[i], -1);
+      EXPECT_EQ(f.p.pressure[i], 0.0);
+    }
+    if (f.p.kind[i] == Kind::fluid && f.p.surface[i]) {
+      ++surface;
+      EXPECT_EQ(unknown_of[i], -1);
+      EXPECT_EQ(f.p.pressure[i], 0.0);
+    }
+  }
+  EXPECT_GT(dummies, 0u);
+  EXPECT_GT(surface, 0u);
+}
