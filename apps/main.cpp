@@ -2,7 +2,9 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -33,8 +35,8 @@ int runVerb(const std::string& case_path, const std::vector<std::string>& overri
       out.empty() ? std::filesystem::path("runs") / config.name : std::filesystem::path(out);
   options.threads = threads;
   options.command_line = command_line;
-  std::fprintf(stderr, "greenmps %s: running %s into %s\n", greenmps::kVersion,
-               case_path.c_str(), options.out_dir.string().c_str());
+  std::fprintf(stderr, "greenmps %s: running %s into %s\n", greenmps::kVersion, case_path.c_str(),
+               options.out_dir.string().c_str());
   const greenmps::RunSummary s = greenmps::runCase(config, options);
   std::fprintf(stderr,
                "%s: %ld steps, %.4f s simulated in %.1f s wall, %.3g particle-steps/s (%zu "
@@ -47,6 +49,29 @@ int runVerb(const std::string& case_path, const std::vector<std::string>& overri
     return s.status == "interrupted" ? 130 : 3;
   }
   return 0;
+}
+
+/// Draws DIR/geometry.png with tools/plot_geometry.py (Debian python3 + matplotlib + vtk).
+/// Returns the path, or "" with a warning when the picture could not be made.
+std::string plotGeometry(const std::filesystem::path& dir) {
+  const char* env_python = std::getenv("GREENMPS_PYTHON");
+  const std::string python = env_python ? env_python : "/usr/bin/python3";
+  const std::filesystem::path script =
+      std::filesystem::path(greenmps::kSourceDir) / "tools" / "plot_geometry.py";
+  if (!std::filesystem::exists(script)) {
+    std::fprintf(stderr, "greenmps: warning: %s not found: no geometry picture\n",
+                 script.string().c_str());
+    return "";
+  }
+  const std::string cmd = "'" + python + "' -B '" + script.string() + "' '" + dir.string() + "'";
+  if (std::system(cmd.c_str()) != 0) {
+    std::fprintf(stderr,
+                 "greenmps: warning: the geometry picture failed (%s); install python3-matplotlib "
+                 "and python3-vtk9 (scripts/install-deps.sh)\n",
+                 cmd.c_str());
+    return "";
+  }
+  return (dir / "geometry.png").string();
 }
 
 int checkVerb(const std::string& case_path, const std::vector<std::string>& overrides,
@@ -67,13 +92,19 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
               large.pnd0, large.lambda0 / (l0 * l0));
   std::printf("time: dt=%.4g s end=%.4g s steps=%ld (fixed dt)\n", config.time.step,
               config.time.end, steps);
-  std::printf("bodies: %zu  fluids: %zu  probes: %zu\n", config.bodies.size(),
-              config.fluids.size(), config.probes.size());
+  std::printf("bodies: %zu  fluids: %zu  probes: %zu\n", config.bodies.size(), config.fluids.size(),
+              config.probes.size());
   const std::filesystem::path dir =
       out.empty() ? std::filesystem::path("runs") / config.name : std::filesystem::path(out);
   std::filesystem::create_directories(dir);
   greenmps::writeVtu<2>(dir / "initial.vtu", p, 0.0);
+  {
+    std::ofstream toml(dir / "case.toml");
+    toml << greenmps::caseToToml(config);
+  }
   std::printf("initial state: %s\n", (dir / "initial.vtu").string().c_str());
+  const std::string png = plotGeometry(dir);
+  if (!png.empty()) std::printf("geometry picture: %s\n", png.c_str());
   return 0;
 }
 
@@ -81,8 +112,8 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
 
 int main(int argc, char** argv) {
   CLI::App app{"greenmps: MPS solver for green water on fixed structures"};
-  app.set_version_flag("--version", std::string(greenmps::kVersion) + " (" +
-                                        greenmps::kGitCommit + ")");
+  app.set_version_flag("--version",
+                       std::string(greenmps::kVersion) + " (" + greenmps::kGitCommit + ")");
   app.require_subcommand(1);
 
   std::string case_path, out;

@@ -49,11 +49,11 @@ struct ProbeConfig {
   bool has_region = false;      // force, volume
   Point2 region_min{0.0, 0.0};  // force, volume
   Point2 region_max{0.0, 0.0};
-  Point2 point{0.0, 0.0};       // pressure
-  std::string from = "all";     // pressure: which particles are averaged: "fluid" | "wall" | "all"
-  double radius = 2.1;          // pressure: averaging radius in units of l0
-  double x = 0.0;               // elevation: probe line
-  double width = 1.0;           // elevation: half-width of the strip around x, in units of l0
+  Point2 point{0.0, 0.0};    // pressure
+  std::string from = "all";  // pressure: which particles are averaged: "fluid" | "wall" | "all"
+  double radius = 2.1;       // pressure: averaging radius in units of l0
+  double x = 0.0;            // elevation: probe line
+  double width = 1.0;        // elevation: half-width of the strip around x, in units of l0
   int line = 0;
 };
 
@@ -63,40 +63,43 @@ struct ParticlesConfig {
 };
 
 struct TimeConfig {
-  double step = 0.0;                 // Δt [s], required
-  double end = 0.0;                  // [s], required
-  double output_interval = 1.0e-3;   // series sampling [s]
-  double snapshot_interval = 0.05;   // VTU snapshots [s]; 0 = none
-  double courant_max = 0.2;          // C = max|u| Δt / l0
+  double step = 0.0;                    // Δt [s], required
+  double end = 0.0;                     // [s], required
+  double output_interval = 1.0e-3;      // series sampling [s]
+  double snapshot_interval = 0.05;      // VTU snapshots [s]; 0 = none
+  double courant_max = 0.2;             // C = max|u| Δt / l0
   std::string courant_action = "warn";  // "warn" | "adapt" | "stop"
-  double step_min = 1.0e-7;          // smallest Δt "adapt" may use [s]
+  double step_min = 1.0e-7;             // smallest Δt "adapt" may use [s]
 };
 
 struct PhysicsConfig {
   double density = 1001.0;              // ρ [kg/m³]
   double kinematic_viscosity = 1.0e-6;  // ν [m²/s]
   Point2 gravity{0.0, -9.81};           // g [m/s²]
+  double gravity_ramp = 0.0;            // [s]: g grows as (1 − cos(π t/T))/2 over T; 0 = at once
 };
 
 /// The numerical method (SPEC §2). Every choice the paper leaves open is a named option.
 struct MethodConfig {
-  double re_small = 2.1;  // r_e for pnd, gradient, divergence, free surface [l0]
-  double re_large = 4.0;  // r_e for the Laplacian (PPE, viscosity) [l0]
-  std::string pressure_gradient = "min";  // "difference" | "min" | "sum"
+  double re_small = 2.1;                  // r_e for pnd, gradient, divergence, free surface [l0]
+  double re_large = 4.0;                  // r_e for the Laplacian (PPE, viscosity) [l0]
+  std::string pressure_gradient = "sum";  // "difference" | "min" | "sum" (docs/algorithm.md)
   std::string source_pnd = "start";       // pnd in the TCPI source: "start" | "predicted"
   std::string source_velocity = "predicted";  // u in the TCPI source: "predicted" (u*) | "start"
-  double compressibility = 1.0e-8;  // α_c [m s²/kg]
-  double disturbance_speed = 1.0;   // C_s [m/s]
-  double surface_beta = 0.98;       // NPCD pnd threshold β
-  double surface_delta = 0.2;       // NPCD centroid threshold δ [l0]
-  std::string dummy_in_gradient = "exclude";  // "exclude" | "include" (dummy P = 0)
-  std::string collision = "none";   // "none" | "koshizuka"
-  double collision_distance = 0.5;  // [l0]
+  double compressibility = 1.0e-8;            // α_c [m s²/kg]
+  double disturbance_speed = 1.0;             // C_s [m/s]
+  double surface_beta = 0.98;                 // NPCD pnd threshold β
+  double surface_delta = 0.2;                 // NPCD centroid threshold δ [l0]
+  // How dummy particles enter the pressure gradient: "mirror" (P of the nearest wall particle
+  // of the body, extended hydrostatically), "exclude", or "zero" (P = 0).
+  std::string dummy_in_gradient = "mirror";
+  std::string collision = "koshizuka";  // "none" | "koshizuka" (docs/algorithm.md)
+  double collision_distance = 0.5;      // [l0]
   double collision_restitution = 0.2;
   double ppe_tolerance = 1.0e-8;  // relative residual ‖r‖/‖b‖
   int ppe_max_iterations = 2000;
   std::string ppe_preconditioner = "jacobi";  // "jacobi" | "none"
-  double neighbor_skin = 0.3;  // Verlet skin [l0]
+  double neighbor_skin = 0.3;                 // Verlet skin [l0]
 };
 
 struct DomainConfig {

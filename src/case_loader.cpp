@@ -211,10 +211,11 @@ void readTime(const TableReader& top, TimeConfig& t) {
 
 void readPhysics(const TableReader& top, PhysicsConfig& p) {
   const TableReader r = top.subTable("physics");
-  r.expectKeys({"density", "kinematic_viscosity", "gravity"});
+  r.expectKeys({"density", "kinematic_viscosity", "gravity", "gravity_ramp"});
   p.density = r.number("density", p.density, greaterThan(0.0));
   p.kinematic_viscosity = r.number("kinematic_viscosity", p.kinematic_viscosity, atLeast(0.0));
   p.gravity = r.point("gravity", p.gravity);
+  p.gravity_ramp = r.number("gravity_ramp", p.gravity_ramp, atLeast(0.0));
 }
 
 void readMethod(const TableReader& top, MethodConfig& m) {
@@ -235,7 +236,8 @@ void readMethod(const TableReader& top, MethodConfig& m) {
   m.disturbance_speed = r.number("disturbance_speed", m.disturbance_speed, greaterThan(0.0));
   m.surface_beta = r.number("surface_beta", m.surface_beta, in(0.0, 1.0, "()"));
   m.surface_delta = r.number("surface_delta", m.surface_delta, atLeast(0.0));
-  m.dummy_in_gradient = r.choice("dummy_in_gradient", m.dummy_in_gradient, {"exclude", "include"});
+  m.dummy_in_gradient =
+      r.choice("dummy_in_gradient", m.dummy_in_gradient, {"mirror", "exclude", "zero"});
   m.collision = r.choice("collision", m.collision, {"none", "koshizuka"});
   m.collision_distance = r.number("collision_distance", m.collision_distance, in(0.0, 1.0, "()"));
   m.collision_restitution =

@@ -134,7 +134,8 @@ std::string caseToToml(const CaseConfig& c) {
      << "[physics]\n"
      << "density = " << num(c.physics.density) << "\n"
      << "kinematic_viscosity = " << num(c.physics.kinematic_viscosity) << "\n"
-     << "gravity = " << point(c.physics.gravity) << "\n\n";
+     << "gravity = " << point(c.physics.gravity) << "\n"
+     << "gravity_ramp = " << num(c.physics.gravity_ramp) << "\n\n";
   writeMethod(os, c.method);
   os << "[domain]\n";
   if (c.domain.has_bounds) {

@@ -94,8 +94,21 @@ Particles<2> buildParticles(const CaseConfig& config) {
             break;
           }
 
-  // Layer of each solid node: Chebyshev distance to the nearest non-solid node, found by
-  // dilation. Nodes beyond the lattice edge count as solid (they seed nothing).
+  // Outside a tank's walls (and below its top) lies the void: never wetted, so it seeds no
+  // wall layer even when another shape widens the lattice beyond the tank.
+  std::vector<std::uint8_t> void_node(static_cast<std::size_t>(nx * ny), 0);
+  for (long j = 0; j < ny; ++j)
+    for (long i = 0; i < nx; ++i)
+      if (solid[node(i, j)] < 0)
+        for (const auto& b : config.bodies)
+          for (const auto& s : b.shapes)
+            if (s.kind == "tank" && nodeY(j) < s.max[1] &&
+                !(nodeX(i) > s.min[0] - pad && nodeX(i) < s.max[0] + pad &&
+                  nodeY(j) > s.min[1] - pad))
+              void_node[node(i, j)] = 1;
+
+  // Layer of each solid node: Chebyshev distance to the nearest wettable non-solid node,
+  // found by dilation. Nodes beyond the lattice edge and void nodes seed nothing.
   std::vector<int> layer(static_cast<std::size_t>(nx * ny), 0);
   for (int k = 1; k <= layers; ++k) {
     for (long j = 0; j < ny; ++j)
@@ -108,7 +121,7 @@ Particles<2> buildParticles(const CaseConfig& config) {
             const long a = i + di, bj = j + dj;
             if (a < 0 || bj < 0 || a >= nx || bj >= ny) continue;
             const std::size_t q = node(a, bj);
-            touches = (k == 1) ? solid[q] < 0 : layer[q] == k - 1;
+            touches = (k == 1) ? (solid[q] < 0 && !void_node[q]) : layer[q] == k - 1;
           }
         if (touches) layer[c] = -k;  // mark; committed after the sweep
       }
@@ -122,6 +135,7 @@ Particles<2> buildParticles(const CaseConfig& config) {
     for (long i = 0; i < nx; ++i) {
       const std::size_t c = node(i, j);
       const Vec<2> x(nodeX(i), nodeY(j));
+      if (void_node[c]) continue;
       if (solid[c] >= 0) {
         if (layer[c] == 0) continue;  // deeper than the wall layers: hollow
         if (layer[c] == 1) {
@@ -131,7 +145,7 @@ Particles<2> buildParticles(const CaseConfig& config) {
           for (int f = 0; f < 4; ++f) {
             const long a = i + di[f], bj = j + dj[f];
             if (a < 0 || bj < 0 || a >= nx || bj >= ny) continue;
-            if (solid[node(a, bj)] < 0)
+            if (solid[node(a, bj)] < 0 && !void_node[node(a, bj)])
               area += l0 * Vec<2>(static_cast<double>(di[f]), static_cast<double>(dj[f]));
           }
           p.add(x, Kind::wall, solid[c], Vec<2>::Zero(), area);

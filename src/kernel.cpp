@@ -47,6 +47,8 @@ void setThreadCount(int threads) {
   if (threads > 0) omp_set_num_threads(threads);
 }
 
-int threadCount() { return omp_get_max_threads(); }
+int threadCount() {
+  return omp_get_max_threads();
+}
 
 }  // namespace greenmps

@@ -6,7 +6,9 @@
 namespace greenmps {
 
 /// w(r) = r_e / r − 1 for 0 < r ≤ r_e, 0 otherwise (paper Eq. 2).
-inline double weight(double r, double re) { return (r > 0.0 && r < re) ? re / r - 1.0 : 0.0; }
+inline double weight(double r, double re) {
+  return (r > 0.0 && r < re) ? re / r - 1.0 : 0.0;
+}
 
 /// Constants of a fully filled square (Dim = 2) or cubic (Dim = 3) lattice of spacing l0,
 /// computed by direct summation over the lattice (SPEC §2).

@@ -69,7 +69,8 @@ void NeighborList<Dim>::build(const Particles<Dim>& particles) {
   cell_items_.resize(n);
   {
     std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) cell_items_[fill[cell_of_[i]]++] = static_cast<std::int32_t>(i);
+    for (std::size_t i = 0; i < n; ++i)
+      cell_items_[fill[cell_of_[i]]++] = static_cast<std::int32_t>(i);
   }
 
   // Visits every candidate j of particle i in a fixed order and calls f(j) for |r_ij| < h.

@@ -30,8 +30,8 @@ void computePnd(const Particles<Dim>& p, const NeighborList<Dim>& nl, double re,
 /// i is free surface if pnd_i < β pnd0 and (σ_i > δ l0 or N_i ≤ 4). Sets p.surface.
 template <int Dim>
 std::size_t detectFreeSurface(Particles<Dim>& p, const NeighborList<Dim>& nl,
-                              const std::vector<double>& pnd, double re, double pnd0,
-                              double beta, double delta_l0) {
+                              const std::vector<double>& pnd, double re, double pnd0, double beta,
+                              double delta_l0) {
   parallelFor(p.size(), [&](std::size_t i) {
     std::uint8_t s = 0;
     if (p.kind[i] != Kind::dummy && pnd[i] < beta * pnd0) {

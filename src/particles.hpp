@@ -50,8 +50,8 @@ struct Particles {
   }
 
   /// Appends one particle with every field initialised.
-  void add(const Vec<Dim>& x, Kind k, std::int32_t body_index,
-           const Vec<Dim>& u = Vec<Dim>::Zero(), const Vec<Dim>& a = Vec<Dim>::Zero()) {
+  void add(const Vec<Dim>& x, Kind k, std::int32_t body_index, const Vec<Dim>& u = Vec<Dim>::Zero(),
+           const Vec<Dim>& a = Vec<Dim>::Zero()) {
     position.push_back(x);
     velocity.push_back(u);
     pressure.push_back(0.0);

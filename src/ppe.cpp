@@ -37,8 +37,8 @@ std::size_t numberUnknowns(const Particles<Dim>& p, std::vector<std::int32_t>& u
 template <int Dim>
 void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
                        const std::vector<std::int32_t>& unknown_of,
-                       const std::vector<std::int32_t>& particle_of,
-                       const PpeCoefficients& coef, CsrMatrix& a) {
+                       const std::vector<std::int32_t>& particle_of, const PpeCoefficients& coef,
+                       CsrMatrix& a) {
   const std::size_t n = particle_of.size();
   const double c = 2.0 * Dim / (coef.lambda0 * coef.pnd0_large);
   const double re = coef.re_large;

@@ -25,8 +25,8 @@ struct CsrMatrix {
 };
 
 struct PpeCoefficients {
-  double re_large = 0.0;     // [m]
-  double lambda0 = 0.0;      // large-radius λ0 [m²]
+  double re_large = 0.0;  // [m]
+  double lambda0 = 0.0;   // large-radius λ0 [m²]
   double pnd0_large = 0.0;
   double compressibility = 0.0;  // α_c ρ / Δt²  [1/m²], the diagonal shift
 };
@@ -46,8 +46,8 @@ std::size_t numberUnknowns(const Particles<Dim>& p, std::vector<std::int32_t>& u
 template <int Dim>
 void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
                        const std::vector<std::int32_t>& unknown_of,
-                       const std::vector<std::int32_t>& particle_of,
-                       const PpeCoefficients& coef, CsrMatrix& a);
+                       const std::vector<std::int32_t>& particle_of, const PpeCoefficients& coef,
+                       CsrMatrix& a);
 
 struct CgResult {
   int iterations = 0;

@@ -107,9 +107,7 @@ class VolumeProbe : public Probe<Dim> {
  public:
   VolumeProbe(const ProbeConfig& c, double l0)
       : Probe<Dim>(c.name), config_(c), cell_(std::pow(l0, Dim)) {}
-  std::vector<std::string> columns() const override {
-    return {Dim == 2 ? "V [m^2]" : "V [m^3]"};
-  }
+  std::vector<std::string> columns() const override { return {Dim == 2 ? "V [m^2]" : "V [m^3]"}; }
   std::vector<double> sample(const Particles<Dim>& p) const override {
     std::size_t n = 0;
     for (std::size_t i = 0; i < p.size(); ++i)

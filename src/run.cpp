@@ -26,7 +26,9 @@ namespace greenmps {
 namespace {
 
 std::atomic<int> g_signal{0};
-extern "C" void onSignal(int sig) { g_signal.store(sig); }
+extern "C" void onSignal(int sig) {
+  g_signal.store(sig);
+}
 
 std::string hostName() {
   char buf[256] = {0};
@@ -50,9 +52,9 @@ std::size_t removeOutside(Particles<2>& p, const Vec<2>& lo, const Vec<2>& hi, d
   std::size_t removed = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const auto& x = p.position[i];
-    const bool out = p.kind[i] == Kind::fluid &&
-                     (!x.allFinite() || (x.array() < lo.array()).any() ||
-                      (x.array() > hi.array()).any());
+    const bool out =
+        p.kind[i] == Kind::fluid &&
+        (!x.allFinite() || (x.array() < lo.array()).any() || (x.array() > hi.array()).any());
     if (out) {
       ++removed;
       log << "# t=" << time << " s: fluid particle id " << p.id[i] << " left the domain at ("
@@ -119,9 +121,8 @@ RunSummary runCase(const CaseConfig& config, const RunOptions& options) {
       << "# particles: total=" << counts.total << " fluid=" << counts.fluid
       << " wall=" << counts.wall << " dummy=" << counts.dummy << "\n"
       << "# threads: " << prov.threads << "\n"
-      << "# lattice: pnd0(small)=" << solver.small().pnd0
-      << " pnd0(large)=" << solver.large().pnd0 << " lambda0(large)=" << solver.large().lambda0
-      << " m^2\n"
+      << "# lattice: pnd0(small)=" << solver.small().pnd0 << " pnd0(large)=" << solver.large().pnd0
+      << " lambda0(large)=" << solver.large().lambda0 << " m^2\n"
       << "# columns: step time[s] dt[s] ppe_iterations ppe_residual unknowns free_surface "
          "max_speed[m/s] courant\n";
 
@@ -189,8 +190,8 @@ RunSummary runCase(const CaseConfig& config, const RunOptions& options) {
   while (t < tc.end - eps) {
     if (g_signal.load() != 0) {
       summary.status = "interrupted";
-      summary.reason = "signal " + std::to_string(g_signal.load()) + " at t = " +
-                       std::to_string(t) + " s";
+      summary.reason =
+          "signal " + std::to_string(g_signal.load()) + " at t = " + std::to_string(t) + " s";
       break;
     }
     double dt = tc.step;
@@ -210,8 +211,7 @@ RunSummary runCase(const CaseConfig& config, const RunOptions& options) {
           << info.max_speed << ' ' << info.courant << '\n';
     if (!info.ppe_converged)
       log << "# warning: t=" << t << " s step " << steps << ": PPE did not converge in "
-          << info.ppe_iterations << " iterations (relative residual " << info.ppe_residual
-          << ")\n";
+          << info.ppe_iterations << " iterations (relative residual " << info.ppe_residual << ")\n";
     if (!info.finite) {
       summary.status = "failed";
       summary.reason = "non-finite position, velocity or pressure at t = " + std::to_string(t) +
@@ -231,9 +231,8 @@ RunSummary runCase(const CaseConfig& config, const RunOptions& options) {
     }
     const std::size_t removed = removeOutside(p, lo, hi, t, log);
     removed_total += removed;
-    if (removed > 0 &&
-        static_cast<double>(removed_total) >
-            config.domain.max_outside_fraction * static_cast<double>(counts.fluid)) {
+    if (removed > 0 && static_cast<double>(removed_total) >
+                           config.domain.max_outside_fraction * static_cast<double>(counts.fluid)) {
       summary.status = "failed";
       summary.reason = std::to_string(removed_total) +
                        " fluid particles left the domain, more than domain.max_outside_fraction";
@@ -258,9 +257,8 @@ RunSummary runCase(const CaseConfig& config, const RunOptions& options) {
       const double rate = static_cast<double>(steps) / (now - wall0);
       const double eta = (tc.end - t) / t * (now - wall0);
       std::fprintf(stderr, "%st = %.4f / %.4f s  %6.1f steps/s  %.2f M particle-steps/s  ETA %s%s",
-                   tty ? "\r" : "", t, tc.end, rate,
-                   rate * static_cast<double>(p.size()) * 1e-6, formatDuration(eta).c_str(),
-                   tty ? "   " : "\n");
+                   tty ? "\r" : "", t, tc.end, rate, rate * static_cast<double>(p.size()) * 1e-6,
+                   formatDuration(eta).c_str(), tty ? "   " : "\n");
       std::fflush(stderr);
     }
   }
@@ -277,8 +275,8 @@ RunSummary runCase(const CaseConfig& config, const RunOptions& options) {
   }
   const PhaseTimes& pt = solver.phaseTimes();
   log << "# phases [s]: neighbours " << pt.neighbours << " predictor " << pt.predictor
-      << " pnd+surface " << pt.pnd_surface << " assembly " << pt.assembly << " solve "
-      << pt.solve << " correction " << pt.correction << "\n";
+      << " pnd+surface " << pt.pnd_surface << " assembly " << pt.assembly << " solve " << pt.solve
+      << " correction " << pt.correction << "\n";
   log << "# fluid particles removed outside the domain: " << removed_total << "\n";
 
   summary.steps = steps;

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "operators.hpp"
@@ -48,14 +49,19 @@ MpsSolver<Dim>::MpsSolver(const CaseConfig& config)
       gradient_(parseGradientVariant(config.method.pressure_gradient)),
       source_pnd_start_(config.method.source_pnd == "start"),
       source_velocity_start_(config.method.source_velocity == "start"),
-      dummy_in_gradient_(config.method.dummy_in_gradient == "include"),
+      dummy_pressure_(config.method.dummy_in_gradient == "mirror" ? DummyPressure::mirror
+                      : config.method.dummy_in_gradient == "zero" ? DummyPressure::zero
+                                                                  : DummyPressure::exclude),
       collision_(config.method.collision == "koshizuka"),
       nl_(std::max(re_small_, re_large_), config.method.neighbor_skin * config.particles.spacing) {
   for (int d = 0; d < std::min(Dim, 2); ++d) gravity_[d] = config.physics.gravity[d];
+  gravity_ramp_ = config.physics.gravity_ramp;
 }
 
 template <int Dim>
-void MpsSolver<Dim>::initialize(Particles<Dim>& p) {
+void MpsSolver<Dim>::initialize(Particles<Dim>& p, double time) {
+  time_ = time;
+  findMirrors(p);
   nl_.build(p);
   computePnd(p, nl_, re_small_, p.pnd);
   detectFreeSurface(p, nl_, p.pnd, re_small_, small_.pnd0, method_.surface_beta,
@@ -94,8 +100,8 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
   {
     PhaseTimer t(times_.pnd_surface);
     computePnd(p, nl_, re_small_, p.pnd);
-    info.surface = detectFreeSurface(p, nl_, p.pnd, re_small_, small_.pnd0,
-                                     method_.surface_beta, method_.surface_delta * l0_);
+    info.surface = detectFreeSurface(p, nl_, p.pnd, re_small_, small_.pnd0, method_.surface_beta,
+                                     method_.surface_delta * l0_);
   }
   // 5. PPE with the TCPI source (Eq. 6), assembled symmetric positive definite.
   {
@@ -119,9 +125,9 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     info.ppe_iterations = cg.iterations;
     info.ppe_residual = cg.residual;
     info.ppe_converged = cg.converged;
-    parallelFor(n, [&](std::size_t i) {
-      p.pressure[i] = unknown_of_[i] >= 0 ? x_[unknown_of_[i]] : 0.0;
-    });
+    parallelFor(
+        n, [&](std::size_t i) { p.pressure[i] = unknown_of_[i] >= 0 ? x_[unknown_of_[i]] : 0.0; });
+    setDummyPressure(p);
   }
   // 7. Pressure gradient and 8. correction of u and r.
   {
@@ -137,17 +143,23 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
   info.courant = info.max_speed * dt / l0_;
   const double bad = parallelMax(n, 0.0, [&](std::size_t i) {
     if (p.kind[i] != Kind::fluid) return 0.0;
-    return (p.position[i].allFinite() && p.velocity[i].allFinite() &&
-            std::isfinite(p.pressure[i]))
+    return (p.position[i].allFinite() && p.velocity[i].allFinite() && std::isfinite(p.pressure[i]))
                ? 0.0
                : 1.0;
   });
   info.finite = bad == 0.0 && std::isfinite(info.max_speed);
+  time_ += dt;
   return info;
 }
 
 template <int Dim>
 void MpsSolver<Dim>::predict(Particles<Dim>& p, double dt) {
+  // Optional smooth start of gravity, evaluated mid-step: g (1 − cos(π t/T)) / 2.
+  const double t_mid = time_ + 0.5 * dt;
+  const double ramp = (gravity_ramp_ > 0.0 && t_mid < gravity_ramp_)
+                          ? 0.5 * (1.0 - std::cos(M_PI * t_mid / gravity_ramp_))
+                          : 1.0;
+  const Vec<Dim> g = ramp * gravity_;
   if (nu_ > 0.0) {
     laplacianVector(p, nl_, p.velocity, re_large_, large_.lambda0, large_.pnd0, work_vec_);
   } else {
@@ -155,7 +167,7 @@ void MpsSolver<Dim>::predict(Particles<Dim>& p, double dt) {
   }
   parallelFor(p.size(), [&](std::size_t i) {
     if (p.kind[i] != Kind::fluid) return;
-    p.velocity[i] += dt * (nu_ * work_vec_[i] + gravity_);
+    p.velocity[i] += dt * (nu_ * work_vec_[i] + g);
     p.position[i] += dt * p.velocity[i];
   });
 }
@@ -187,7 +199,7 @@ void MpsSolver<Dim>::pressureGradient(const Particles<Dim>& p) {
     Vec<Dim> g = Vec<Dim>::Zero();
     if (p.kind[i] == Kind::fluid) {
       auto counts = [&](std::int32_t j) {
-        return p.kind[j] != Kind::dummy || dummy_in_gradient_;
+        return p.kind[j] != Kind::dummy || dummy_pressure_ != DummyPressure::exclude;
       };
       double p_ref = p.pressure[i];
       if (gradient_ == GradientVariant::min) {
@@ -201,17 +213,68 @@ void MpsSolver<Dim>::pressureGradient(const Particles<Dim>& p) {
         const double r2 = r.squaredNorm();
         const double w = weight(std::sqrt(r2), re);
         if (w <= 0.0) continue;
-        const double pj = p.kind[*j] == Kind::dummy ? 0.0 : p.pressure[*j];
+        const double pj = p.pressure[*j];  // dummy: 0, or mirrored (setDummyPressure)
         double dp = 0.0;
         switch (gradient_) {
-          case GradientVariant::difference: dp = pj - p.pressure[i]; break;
-          case GradientVariant::min: dp = pj - p_ref; break;
-          case GradientVariant::sum: dp = pj + p.pressure[i]; break;
+          case GradientVariant::difference:
+            dp = pj - p.pressure[i];
+            break;
+          case GradientVariant::min:
+            dp = pj - p_ref;
+            break;
+          case GradientVariant::sum:
+            dp = pj + p.pressure[i];
+            break;
         }
         g += dp * w / r2 * r;
       }
     }
     grad_p_[i] = c * g;
+  });
+}
+
+template <int Dim>
+void MpsSolver<Dim>::findMirrors(const Particles<Dim>& p) {
+  // Nearest wall particle of the same body for every dummy particle (bodies are fixed, so
+  // once). A dummy with no wall particle within r_e,small keeps P = 0.
+  mirror_of_.assign(p.size(), -1);
+  if (dummy_pressure_ != DummyPressure::mirror) return;
+  // Search from each wall particle to the dummies around it (dummies get no list rows).
+  Particles<Dim> fixed;
+  std::vector<std::int32_t> index_of;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.kind[i] != Kind::fluid) {
+      fixed.add(p.position[i], p.kind[i], p.body[i]);
+      index_of.push_back(static_cast<std::int32_t>(i));
+    }
+  NeighborList<Dim> nl(re_small_, 0.0);
+  nl.build(fixed);
+  std::vector<double> best(p.size(), std::numeric_limits<double>::max());
+  for (std::size_t a = 0; a < fixed.size(); ++a) {
+    if (fixed.kind[a] != Kind::wall) continue;
+    for (const auto* b = nl.begin(a); b != nl.end(a); ++b) {
+      if (fixed.kind[*b] != Kind::dummy || fixed.body[*b] != fixed.body[a]) continue;
+      const std::size_t d = static_cast<std::size_t>(index_of[*b]);
+      const double r2 = (fixed.position[*b] - fixed.position[a]).squaredNorm();
+      if (r2 < best[d]) {  // ties go to the first wall particle: deterministic
+        best[d] = r2;
+        mirror_of_[d] = index_of[a];
+      }
+    }
+  }
+}
+
+template <int Dim>
+void MpsSolver<Dim>::setDummyPressure(Particles<Dim>& p) const {
+  // "mirror": P_d = P_w + ρ g·(r_d − r_w) from the nearest wall particle w when it is wet
+  // (P_w > 0), so the pressure field continues into the wall and a fluid particle next to
+  // it sees a complete neighbourhood in the gradient. Otherwise dummies stay at P = 0.
+  if (dummy_pressure_ != DummyPressure::mirror) return;
+  parallelFor(p.size(), [&](std::size_t i) {
+    const std::int32_t w = mirror_of_[i];
+    if (p.kind[i] != Kind::dummy || w < 0) return;
+    const double pw = p.pressure[w];
+    p.pressure[i] = pw > 0.0 ? pw + rho_ * gravity_.dot(p.position[i] - p.position[w]) : 0.0;
   });
 }
 

@@ -31,7 +31,7 @@ struct StepInfo {
   double max_speed = 0.0;   // fluid, after the correction [m/s]
   double courant = 0.0;     // max_speed Δt / l0
   bool neighbours_rebuilt = false;
-  bool finite = true;       // every fluid position, velocity and pressure finite
+  bool finite = true;  // every fluid position, velocity and pressure finite
 };
 
 /// Wall-clock seconds spent in each phase of the step, accumulated over steps.
@@ -46,7 +46,8 @@ class MpsSolver {
   explicit MpsSolver(const CaseConfig& config);
 
   /// Builds neighbour lists, pnd and the free-surface flags for the initial state.
-  void initialize(Particles<Dim>& p);
+  void initialize(Particles<Dim>& p, double time = 0.0);
+  double time() const { return time_; }
 
   /// Advances p by dt, following the numbered algorithm of docs/algorithm.md.
   StepInfo step(Particles<Dim>& p, double dt);
@@ -66,6 +67,8 @@ class MpsSolver {
   void pressureGradient(const Particles<Dim>& p);
   void correct(Particles<Dim>& p, double dt);
   void collide(Particles<Dim>& p, double dt);
+  void findMirrors(const Particles<Dim>& p);
+  void setDummyPressure(Particles<Dim>& p) const;
 
   MethodConfig method_;
   double l0_;
@@ -77,9 +80,12 @@ class MpsSolver {
   GradientVariant gradient_;
   bool source_pnd_start_;
   bool source_velocity_start_;
-  bool dummy_in_gradient_;
+  enum class DummyPressure { exclude, zero, mirror } dummy_pressure_;
+  std::vector<std::int32_t> mirror_of_;  // dummy → nearest wall particle of its body
   bool collision_;
   double dt_ = 0.0;
+  double time_ = 0.0;  // simulated time at the start of the next step
+  double gravity_ramp_ = 0.0;
 
   NeighborList<Dim> nl_;
   std::vector<double> pnd_start_;

@@ -80,8 +80,8 @@ compressibility = 0
 disturbance_speed = 2.5
 surface_beta = 0.97
 surface_delta = 0.25
-dummy_in_gradient = "include"
-collision = "koshizuka"
+dummy_in_gradient = "zero"
+collision = "none"
 collision_distance = 0.45
 collision_restitution = 0
 ppe_tolerance = 1e-9
@@ -178,8 +178,8 @@ TEST(CaseLoader, RichCaseLoadsEveryValue) {
   EXPECT_EQ(c.method.disturbance_speed, 2.5);
   EXPECT_EQ(c.method.surface_beta, 0.97);
   EXPECT_EQ(c.method.surface_delta, 0.25);
-  EXPECT_EQ(c.method.dummy_in_gradient, "include");
-  EXPECT_EQ(c.method.collision, "koshizuka");
+  EXPECT_EQ(c.method.dummy_in_gradient, "zero");
+  EXPECT_EQ(c.method.collision, "none");
   EXPECT_EQ(c.method.collision_distance, 0.45);
   EXPECT_EQ(c.method.collision_restitution, 0.0);
   EXPECT_EQ(c.method.ppe_tolerance, 1e-9);
@@ -255,11 +255,11 @@ TEST(CaseLoader, MinimalCaseFillsDefaults) {
   const MethodConfig def;
   EXPECT_EQ(c.method.re_small, def.re_small);
   EXPECT_EQ(c.method.re_large, def.re_large);
-  EXPECT_EQ(c.method.pressure_gradient, "min");
+  EXPECT_EQ(c.method.pressure_gradient, "sum");
   EXPECT_EQ(c.method.source_pnd, "start");
   EXPECT_EQ(c.method.source_velocity, "predicted");
   EXPECT_EQ(c.method.compressibility, 1e-8);
-  EXPECT_EQ(c.method.collision, "none");
+  EXPECT_EQ(c.method.collision, "koshizuka");
   EXPECT_EQ(c.method.ppe_tolerance, 1e-8);
   EXPECT_EQ(c.method.ppe_max_iterations, 2000);
   EXPECT_EQ(c.method.ppe_preconditioner, "jacobi");

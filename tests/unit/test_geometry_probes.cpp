@@ -144,3 +144,28 @@ TEST(Probes, VolumeElevationAndFront) {
   ProbeConfig fr = probe("front");
   EXPECT_NEAR(createProbe<2>(fr, c)->sample(p)[0], 0.1, 1e-12);
 }
+
+TEST(Geometry, TankOutsideStaysDummyWhenLatticeIsWider) {
+  // A body beyond the tank's right wall widens the lattice; the void outside the tank must
+  // not wet the tank's outer face, which stays dummy.
+  auto c = test::tankCase(0.1, 0.04, 0.06, 0.005);
+  Body post;
+  post.name = "post";
+  Shape s;
+  s.kind = "box";
+  s.min = {0.2, -0.015};
+  s.max = {0.22, 0.03};
+  post.shapes.push_back(s);
+  c.bodies.push_back(post);
+  const Particles<2> p = buildParticles(c);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.body[i] != 0) continue;
+    if (std::abs(p.position[i][0] - 0.1125) < 1e-9 && p.position[i][1] > 0.0) {
+      EXPECT_EQ(p.kind[i], Kind::dummy)
+          << "outer column of the right wall at y " << p.position[i][1];
+    }
+  }
+  std::size_t tank = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) tank += p.body[i] == 0;
+  EXPECT_EQ(tank, 150u);
+}

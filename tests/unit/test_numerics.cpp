@@ -116,8 +116,7 @@ TEST(Operators, LaplacianOfQuadraticIsExactOnLattice) {
   }
   for (double re_l0 : {2.1, 4.0}) {
     const auto c = latticeConstants<2>(re_l0 * f.l0, f.l0);
-    EXPECT_NEAR(laplacianAt(f.p, f.nl, phi, f.centre, re_l0 * f.l0, c.lambda0, c.pnd0), 8.0,
-                1e-9);
+    EXPECT_NEAR(laplacianAt(f.p, f.nl, phi, f.centre, re_l0 * f.l0, c.lambda0, c.pnd0), 8.0, 1e-9);
   }
 }
 

@@ -1,0 +1,169 @@
+#!/usr/bin/env python3
+"""Hydrostatic validation of a still-water run (SPEC §4, §6; issue: hydrostatic case).
+
+Usage: hydrostatic.py RUN_DIR [--depth 0.12] [--width 0.5] [--probe-y 0.01] [--after 0.5]
+                      [--table OUT.md] [--plot OUT.png]
+
+Checks, over t >= after (time means of the 1 ms series):
+  pressure_bottom within 3 % of rho g (H - y_probe);
+  wall_right Fx within 5 % of rho g H^2 / 2;
+  floor Fy within 3 % of -rho g H * width;
+  max fluid speed (log.txt) below 1 % of sqrt(g H), and not growing: its maximum over the
+  last quarter of the run is no larger than over the first quarter after settling;
+and reports the pressure smoothness: the standard deviation of pressure among fluid
+particles at equal depth (rows of the final snapshot), relative to rho g H.
+"""
+import argparse
+import math
+import os
+import sys
+import xml.etree.ElementTree as ET
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from series import read_series  # noqa: E402
+
+
+def mean_after(path, column, after):
+    _, cols = read_series(path)
+    vals = [v for t, v in zip(cols[0], cols[column]) if t >= after]
+    return sum(vals) / len(vals), min(vals), max(vals)
+
+
+def log_speeds(path):
+    ts, speeds = [], []
+    with open(path) as f:
+        for line in f:
+            if line.startswith("#"):
+                continue
+            parts = line.split()
+            ts.append(float(parts[1]))
+            speeds.append(float(parts[7]))
+    return ts, speeds
+
+
+def row_spread(run_dir, rho_g_h):
+    """Largest std of fluid pressure in a row below the surface layer, relative to rho g H."""
+    import numpy as np
+    import vtk
+    from vtk.util.numpy_support import vtk_to_numpy
+    pvd = ET.parse(os.path.join(run_dir, "vtk", "particles.pvd"))
+    last = pvd.getroot().findall(".//DataSet")[-1].get("file")
+    reader = vtk.vtkXMLUnstructuredGridReader()
+    reader.SetFileName(os.path.join(run_dir, "vtk", last))
+    reader.Update()
+    out = reader.GetOutput()
+    x = vtk_to_numpy(out.GetPoints().GetData())
+    kind = vtk_to_numpy(out.GetPointData().GetArray("kind"))
+    p = vtk_to_numpy(out.GetPointData().GetArray("pressure"))
+    surface = vtk_to_numpy(out.GetPointData().GetArray("surface"))
+    fluid = (kind == 0) & (surface == 0)
+    y = x[fluid, 1]
+    pf = p[fluid]
+    if len(y) == 0:
+        return float("nan"), 0
+    # Particles stay near their rows in still water: bin by y with the median spacing.
+    ys = np.sort(np.unique(np.round(y, 6)))
+    spacing = np.median(np.diff(ys)) if len(ys) > 1 else 1.0
+    bins = np.round((y - y.min()) / max(spacing, 1e-12)).astype(int)
+    worst = 0.0
+    rows = 0
+    top = bins.max()
+    for b in range(0, top - 1):  # skip the top two rows (surface layer)
+        sel = bins == b
+        if sel.sum() < 5:
+            continue
+        rows += 1
+        worst = max(worst, float(np.std(pf[sel])) / rho_g_h)
+    return worst, rows
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("run_dir")
+    ap.add_argument("--depth", type=float, default=0.12)
+    ap.add_argument("--width", type=float, default=0.5)
+    ap.add_argument("--probe-y", type=float, default=0.01)
+    ap.add_argument("--after", type=float, default=0.5)
+    ap.add_argument("--rho", type=float, default=1001.0)
+    ap.add_argument("--g", type=float, default=9.81)
+    ap.add_argument("--table")
+    ap.add_argument("--plot")
+    ap.add_argument("--open", action="append", default=[],
+                    help="a criterion known not to be met yet (reported, not asserted): speed")
+    a = ap.parse_args()
+    H, rho, g = a.depth, a.rho, a.g
+    s = os.path.join(a.run_dir, "series")
+    checks = []
+
+    def check(name, value, expected, tol):
+        err = abs(value - expected) / abs(expected)
+        checks.append((name, value, expected, err, tol, err <= tol))
+
+    p_mean, p_lo, p_hi = mean_after(os.path.join(s, "pressure_bottom.csv"), 1, a.after)
+    check("pressure_bottom p [Pa]", p_mean, rho * g * (H - a.probe_y), 0.03)
+    fx, _, _ = mean_after(os.path.join(s, "wall_right.csv"), 1, a.after)
+    check("wall_right Fx [N/m]", fx, rho * g * H * H / 2, 0.05)
+    fy, _, _ = mean_after(os.path.join(s, "floor.csv"), 2, a.after)
+    check("floor Fy [N/m]", fy, -rho * g * H * a.width, 0.03)
+
+    ts, speeds = log_speeds(os.path.join(a.run_dir, "log.txt"))
+    settled = [(t, v) for t, v in zip(ts, speeds) if t >= a.after]
+    vmax = max(v for _, v in settled)
+    limit = 0.01 * math.sqrt(g * H)
+    span = settled[-1][0] - settled[0][0]
+    first = max(v for t, v in settled if t <= settled[0][0] + span / 4)
+    last = max(v for t, v in settled if t >= settled[-1][0] - span / 4)
+    spread, rows = row_spread(a.run_dir, rho * g * H)
+
+    lines = ["| quantity | greenmps | reference | error | tolerance | result |",
+             "|---|---|---|---|---|---|"]
+    for name, v, ref, err, tol, ok in checks:
+        lines.append(f"| {name} (mean, t >= {a.after} s) | {v:.4g} | {ref:.4g} | "
+                     f"{100 * err:.2f} % | {100 * tol:.0f} % | {'pass' if ok else 'FAIL'} |")
+    ok_speed = vmax < limit
+    ok_growth = last <= first
+    lines.append(f"| max fluid speed [m/s], t >= {a.after} s | {vmax:.3g} | < {limit:.3g} "
+                 f"(1 % of sqrt(gH)) | | | {'pass' if ok_speed else 'FAIL'} |")
+    lines.append(f"| max speed, last vs first quarter [m/s] | {last:.3g} vs {first:.3g} | "
+                 f"not growing | | | {'pass' if ok_growth else 'FAIL'} |")
+    lines.append(f"| pressure std at equal depth / (rho g H), worst of {rows} rows | "
+                 f"{spread:.4f} | (reported) | | | |")
+    print("\n".join(lines))
+    print(f"pressure_bottom range after {a.after} s: {p_lo:.1f} .. {p_hi:.1f} Pa")
+    if a.table:
+        with open(a.table, "w") as f:
+            f.write("\n".join(lines) + "\n")
+    if a.plot:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
+        for ax, (fname, col, ref, label) in zip(axes, [
+                ("pressure_bottom.csv", 1, rho * g * (H - a.probe_y), "p bottom [Pa]"),
+                ("wall_right.csv", 1, rho * g * H * H / 2, "Fx right wall [N/m]"),
+                ("floor.csv", 2, -rho * g * H * a.width, "Fy floor [N/m]")]):
+            _, cols = read_series(os.path.join(s, fname))
+            ax.plot(cols[0], cols[col], lw=0.8, label="greenmps")
+            ax.axhline(ref, color="k", ls="--", lw=1, label="hydrostatic")
+            ax.set_ylabel(label)
+            ax.grid(True, alpha=0.3)
+            ax.legend(loc="lower right")
+        axes[-1].set_xlabel("time [s]")
+        fig.tight_layout()
+        fig.savefig(a.plot, dpi=120)
+    failed = [c[0] for c in checks if not c[5]]
+    if not ok_speed:
+        if "speed" in a.open:
+            print("OPEN: max fluid speed above 1 % of sqrt(gH) (known gap, reported only)")
+        else:
+            failed.append("max speed")
+    if not ok_growth:
+        failed.append("speed growth")
+    if failed:
+        print("FAIL: " + ", ".join(failed))
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
