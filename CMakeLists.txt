@@ -45,6 +45,7 @@ configure_file(src/version.hpp.in ${CMAKE_BINARY_DIR}/generated/version.hpp @ONL
 add_library(greenmps_core
   src/case_loader.cpp
   src/case_writer.cpp
+  src/green_water.cpp
   src/toml_reader.cpp
   src/geometry.cpp
   src/kernel.cpp

@@ -9,7 +9,9 @@
 #include <cstring>
 #include <filesystem>
 #include <limits>
+#include <optional>
 
+#include "green_water.hpp"
 #include "toml_reader.hpp"
 
 namespace greenmps {
@@ -185,10 +187,13 @@ void readCaseTable(const TableReader& top, CaseConfig& c) {
   c.description = r.string("description", "");
 }
 
-void readParticles(const TableReader& top, ParticlesConfig& p) {
+void readParticles(const TableReader& top, ParticlesConfig& p, double implied_spacing) {
   const TableReader r = top.subTable("particles");
   r.expectKeys({"spacing", "wall_layers"});
-  p.spacing = r.requiredNumber("spacing", in(0.0, 1.0, "(]"));
+  // green_water.resolution implies the spacing (readGreenWater refuses a contradicting one).
+  p.spacing = implied_spacing > 0.0 && !r.has("spacing")
+                  ? implied_spacing
+                  : r.requiredNumber("spacing", in(0.0, 1.0, "(]"));
   p.wall_layers = r.integer("wall_layers", p.wall_layers, 1, 6);
 }
 
@@ -438,11 +443,13 @@ void checkGeometry(const CaseConfig& c, const std::vector<TableReader>& fluid_ta
 CaseConfig buildCase(const toml::table& root, const Origins& origins) {
   const TableReader top(&root, "", "the top level", origins);
   top.expectKeys({"case", "particles", "time", "physics", "method", "domain", "output", "fluid",
-                  "body", "probe"});
+                  "body", "probe", "green_water"});
   CaseConfig c;
   c.source_file = origins.file();
   readCaseTable(top, c);
-  readParticles(top, c.particles);
+  // [green_water] (green_water.hpp) stands for fluids, bodies and probes that come first.
+  const std::optional<GreenWaterConfig> green_water = readGreenWater(top);
+  readParticles(top, c.particles, green_water ? greenWaterSpacing(*green_water) : 0.0);
   readTime(top, c.time);
   readPhysics(top, c.physics);
   readMethod(top, c.method);
@@ -450,26 +457,34 @@ CaseConfig buildCase(const toml::table& root, const Origins& origins) {
   readOutput(top, c.output);
 
   const auto fluids = top.tableArray("fluid");
-  if (fluids.empty()) {
+  GreenWaterParts generated;
+  if (green_water) generated = expandGreenWater(*green_water, c.particles.spacing);
+  if (fluids.empty() && generated.fluids.empty()) {
     top.fail("fluid", "the case has no [[fluid]]: at least one fluid region is required");
   }
   std::vector<std::pair<std::string, int>> seen;
+  for (const auto& f : generated.fluids) seen.emplace_back(f.name, f.line);
   for (const auto& r : fluids) {
     c.fluids.push_back(readFluid(r));
     checkUnique(r, c.fluids.back().name, "fluid", seen);
   }
   seen.clear();
+  for (const auto& b : generated.bodies) seen.emplace_back(b.name, b.line);
+  c.bodies = generated.bodies;
   for (const auto& r : top.tableArray("body")) {
     c.bodies.push_back(readBody(r));
     checkUnique(r, c.bodies.back().name, "body", seen);
   }
   seen.clear();
+  for (const auto& p : generated.probes) seen.emplace_back(p.name, p.line);
   const auto probes = top.tableArray("probe");
   for (const auto& r : probes) {
     c.probes.push_back(readProbe(r));
     checkUnique(r, c.probes.back().name, "probe", seen);
   }
-  checkGeometry(c, fluids, probes);
+  checkGeometry(c, fluids, probes);  // the file's fluids and probes; the generated are valid
+  c.fluids.insert(c.fluids.begin(), generated.fluids.begin(), generated.fluids.end());
+  c.probes.insert(c.probes.begin(), generated.probes.begin(), generated.probes.end());
   return c;
 }
 

@@ -38,7 +38,8 @@ set(VAL ${CMAKE_CURRENT_BINARY_DIR}/validation)
 set(VAL_SCRIPTS ${CMAKE_CURRENT_SOURCE_DIR}/validation)
 
 # Every shipped case validates and builds its particles.
-file(GLOB SHIPPED_CASES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cases/*.toml)
+file(GLOB SHIPPED_CASES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cases/*.toml
+     ${CMAKE_SOURCE_DIR}/cases/green-water/*.toml)
 foreach(case ${SHIPPED_CASES})
   get_filename_component(name ${case} NAME_WE)
   add_test(NAME check_case_${name}
