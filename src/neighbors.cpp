@@ -108,7 +108,11 @@ void NeighborList<Dim>::build(const Particles<Dim>& particles) {
   parallelFor(n, [&](std::size_t i) {
     if (particles.kind[i] == Kind::dummy) return;
     std::int32_t* out = index_.data() + start_[i];
+    std::int32_t* row = out;
     visit(i, [&](std::int32_t j) { *out++ = j; });
+    // Rows in index order: sums over a row then do not depend on when or on which grid the
+    // list was built, so a resumed run (which rebuilds) stays bit-identical.
+    std::sort(row, out);
   });
 }
 

@@ -22,8 +22,8 @@ class NeighborList {
   /// Unconditional rebuild.
   void build(const Particles<Dim>& particles);
 
-  /// Neighbours j ≠ i with |r_j − r_i| < cutoff + skin at build time, in a fixed order
-  /// (by cell, then by index) so that sums over them do not depend on the thread count.
+  /// Neighbours j ≠ i with |r_j − r_i| < cutoff + skin at build time, in increasing index
+  /// order, so that sums over them depend neither on the thread count nor on the build.
   const std::int32_t* begin(std::size_t i) const { return index_.data() + start_[i]; }
   const std::int32_t* end(std::size_t i) const { return index_.data() + start_[i + 1]; }
   std::size_t rowSize(std::size_t i) const { return start_[i + 1] - start_[i]; }
