@@ -11,6 +11,7 @@ endif()
 
 option(GREENMPS_WERROR "Treat warnings as errors" ON)
 option(GREENMPS_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(GREENMPS_NATIVE "Optimise for the building machine's CPU (-march=native)" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(tomlplusplus REQUIRED)
@@ -28,6 +29,9 @@ endif()
 if(GREENMPS_WERROR)
   add_compile_options(-Werror)
 endif()
+if(GREENMPS_NATIVE AND NOT GREENMPS_SANITIZE)
+  add_compile_options(-march=native)
+endif()
 if(GREENMPS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
@@ -43,8 +47,10 @@ configure_file(src/version.hpp.in ${CMAKE_BINARY_DIR}/generated/version.hpp @ONL
 
 # The one core library: the app, every test and every benchmark link it.
 add_library(greenmps_core
+  src/bench.cpp
   src/case_loader.cpp
   src/case_writer.cpp
+  src/checkpoint.cpp
   src/green_water.cpp
   src/toml_reader.cpp
   src/geometry.cpp

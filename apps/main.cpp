@@ -9,10 +9,13 @@
 #include <string>
 #include <vector>
 
+#include "bench.hpp"
 #include "case_loader.hpp"
+#include "checkpoint.hpp"
 #include "geometry.hpp"
 #include "kernel.hpp"
 #include "output.hpp"
+#include "parallel.hpp"
 #include "run.hpp"
 #include "version.hpp"
 
@@ -27,15 +30,39 @@ std::string joinArgs(int argc, char** argv) {
   return s;
 }
 
+/// --max-memory, --force: the memory guard of run and check (docs/reliability.md).
+struct MemoryGuard {
+  double max_memory_gb = 0.0;  // 0: 80 % of physical memory
+  bool force = false;
+};
+
+/// Estimates what the case costs before any particle is built, and refuses it (CaseError,
+/// exit 2) above the memory limit unless forced.
+greenmps::ResourceEstimate guardResources(const greenmps::CaseConfig& config,
+                                          const MemoryGuard& guard) {
+  const greenmps::ResourceEstimate e = greenmps::estimateResources(config);
+  if (guard.force) return e;
+  if (guard.max_memory_gb > 0.0) {
+    greenmps::refuseOverMemory(config, e, guard.max_memory_gb * 1e9, "--max-memory");
+  } else if (const double ram = greenmps::physicalMemoryBytes(); ram > 0.0) {
+    greenmps::refuseOverMemory(config, e, 0.8 * ram, "80 % of physical memory");
+  }
+  return e;
+}
+
 int runVerb(const std::string& case_path, const std::vector<std::string>& overrides,
-            const std::string& out, int threads, const std::string& command_line) {
+            const std::string& out, int threads, const std::string& command_line, bool resume,
+            const MemoryGuard& guard) {
   const greenmps::CaseConfig config = greenmps::loadCase(case_path, overrides);
+  guardResources(config, guard);
   greenmps::RunOptions options;
   options.out_dir =
       out.empty() ? std::filesystem::path("runs") / config.name : std::filesystem::path(out);
   options.threads = threads;
   options.command_line = command_line;
-  std::fprintf(stderr, "greenmps %s: running %s into %s\n", greenmps::kVersion, case_path.c_str(),
+  options.resume = resume;
+  std::fprintf(stderr, "greenmps %s: %s %s into %s\n", greenmps::kVersion,
+               resume ? "resuming" : "running", case_path.c_str(),
                options.out_dir.string().c_str());
   const greenmps::RunSummary s = greenmps::runCase(config, options);
   std::fprintf(stderr,
@@ -75,8 +102,9 @@ std::string plotGeometry(const std::filesystem::path& dir) {
 }
 
 int checkVerb(const std::string& case_path, const std::vector<std::string>& overrides,
-              const std::string& out) {
+              const std::string& out, const MemoryGuard& guard) {
   const greenmps::CaseConfig config = greenmps::loadCase(case_path, overrides);
+  const greenmps::ResourceEstimate e = guardResources(config, guard);
   const greenmps::Particles<2> p = greenmps::buildParticles(config);
   const greenmps::ParticleCounts c = greenmps::countParticles(p);
   const double l0 = config.particles.spacing;
@@ -94,6 +122,19 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
               config.time.end, steps);
   std::printf("bodies: %zu  fluids: %zu  probes: %zu\n", config.bodies.size(), config.fluids.size(),
               config.probes.size());
+  const double bytes = static_cast<double>(c.total) * greenmps::kBytesPerParticle +
+                       e.lattice_nodes * greenmps::kBytesPerLatticeNode;
+  const double particle_steps = static_cast<double>(c.total) * e.steps;
+  const int threads = greenmps::threadCount();
+  std::printf(
+      "estimate: memory %.3g MB (%zu particles x %.0f bytes; %.3g estimated before "
+      "building)\n",
+      bytes * 1e-6, c.total, greenmps::kBytesPerParticle, e.particles);
+  std::printf(
+      "estimate: run time %.3g s on %d thread(s) (%.3g particle-steps at %.3g "
+      "particle-steps/s per thread, conservative)\n",
+      particle_steps / (greenmps::kParticleStepsPerThreadSecond * threads), threads, particle_steps,
+      greenmps::kParticleStepsPerThreadSecond);
   const std::filesystem::path dir =
       out.empty() ? std::filesystem::path("runs") / config.name : std::filesystem::path(out);
   std::filesystem::create_directories(dir);
@@ -126,21 +167,49 @@ int main(int argc, char** argv) {
   run->add_option("--threads", threads, "OpenMP threads (default: all cores)")
       ->check(CLI::Range(1, 1024));
   run->add_option("--set", overrides, "override a case key: KEY=VALUE (dotted TOML path)");
+  bool resume = false;
+  run->add_flag("--resume", resume, "continue the run folder from its checkpoint/");
+  MemoryGuard guard;
+  run->add_option("--max-memory", guard.max_memory_gb,
+                  "refuse cases estimated above this many GB (default: 80 % of RAM)")
+      ->check(CLI::PositiveNumber);
+  run->add_flag("--force", guard.force, "run even when the memory estimate is over the limit");
 
   CLI::App* check = app.add_subcommand("check", "validate a case and write its initial state");
   check->add_option("case", case_path, "case file (TOML)")->required();
   check->add_option("--out", out, "folder for the initial state (default runs/<case name>)");
   check->add_option("--set", overrides, "override a case key: KEY=VALUE (dotted TOML path)");
+  check
+      ->add_option("--max-memory", guard.max_memory_gb,
+                   "refuse cases estimated above this many GB (default: 80 % of RAM)")
+      ->check(CLI::PositiveNumber);
+  check->add_flag("--force", guard.force, "build the particles even over the memory limit");
+
+  greenmps::BenchOptions bench_options;
+  CLI::App* bench = app.add_subcommand("bench", "the performance benchmark (docs/performance.md)");
+  bench->add_option("--resolution", bench_options.resolution, "h1/l0 of the C4 case (16..256)")
+      ->check(CLI::Range(4, 512));
+  bench->add_option("--threads", bench_options.threads, "OpenMP threads")
+      ->check(CLI::Range(1, 1024));
+  bench->add_option("--steps", bench_options.steps, "time steps from t = 0")
+      ->check(CLI::Range(1, 1000000));
+  bench->add_option("--case", bench_options.case_file, "a [green_water] case file instead of C4");
+  bench->add_option("--json", bench_options.json_path, "where to write the results");
 
   CLI11_PARSE(app, argc, argv);
   try {
-    if (run->parsed()) return runVerb(case_path, overrides, out, threads, joinArgs(argc, argv));
-    if (check->parsed()) return checkVerb(case_path, overrides, out);
+    if (run->parsed())
+      return runVerb(case_path, overrides, out, threads, joinArgs(argc, argv), resume, guard);
+    if (check->parsed()) return checkVerb(case_path, overrides, out, guard);
+    if (bench->parsed()) return greenmps::runBench(bench_options);
   } catch (const greenmps::CaseError& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return 2;
   } catch (const greenmps::GeometryError& e) {
     std::fprintf(stderr, "%s\n", e.what());
+    return 2;
+  } catch (const greenmps::CheckpointError& e) {
+    std::fprintf(stderr, "greenmps: %s\n", e.what());
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "greenmps: error: %s\n", e.what());

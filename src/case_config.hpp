@@ -70,6 +70,8 @@ struct TimeConfig {
   double courant_max = 0.2;             // C = max|u| Δt / l0
   std::string courant_action = "warn";  // "warn" | "adapt" | "stop"
   double step_min = 1.0e-7;             // smallest Δt "adapt" may use [s]
+  double checkpoint_interval = 0.1;     // checkpoint every this much simulated time [s]; 0 = off
+  double checkpoint_wall_interval = 600.0;  // and every this many wall seconds; 0 = off
 };
 
 struct PhysicsConfig {
@@ -98,6 +100,7 @@ struct MethodConfig {
   double collision_restitution = 0.2;
   double ppe_tolerance = 1.0e-8;  // relative residual ‖r‖/‖b‖
   int ppe_max_iterations = 2000;
+  int ppe_max_failures = 20;  // stop after this many consecutive unconverged PPEs; 0 = never
   std::string ppe_preconditioner = "jacobi";  // "jacobi" | "none"
   double neighbor_skin = 0.3;                 // Verlet skin [l0]
 };

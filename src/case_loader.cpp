@@ -200,7 +200,7 @@ void readParticles(const TableReader& top, ParticlesConfig& p, double implied_sp
 void readTime(const TableReader& top, TimeConfig& t) {
   const TableReader r = top.subTable("time");
   r.expectKeys({"step", "end", "output_interval", "snapshot_interval", "courant_max",
-                "courant_action", "step_min"});
+                "courant_action", "step_min", "checkpoint_interval", "checkpoint_wall_interval"});
   t.step = r.requiredNumber("step", greaterThan(0.0));
   Range end_range = atLeast(t.step);
   end_range.lo_name = "time.step";
@@ -212,6 +212,9 @@ void readTime(const TableReader& top, TimeConfig& t) {
   Range step_min_range = in(0.0, t.step, "(]");
   step_min_range.hi_name = "time.step";
   t.step_min = r.number("step_min", std::min(t.step_min, t.step), step_min_range);
+  t.checkpoint_interval = r.number("checkpoint_interval", t.checkpoint_interval, atLeast(0.0));
+  t.checkpoint_wall_interval =
+      r.number("checkpoint_wall_interval", t.checkpoint_wall_interval, atLeast(0.0));
 }
 
 void readPhysics(const TableReader& top, PhysicsConfig& p) {
@@ -228,7 +231,8 @@ void readMethod(const TableReader& top, MethodConfig& m) {
   r.expectKeys({"re_small", "re_large", "pressure_gradient", "source_pnd", "source_velocity",
                 "compressibility", "disturbance_speed", "surface_beta", "surface_delta",
                 "dummy_in_gradient", "collision", "collision_distance", "collision_restitution",
-                "ppe_tolerance", "ppe_max_iterations", "ppe_preconditioner", "neighbor_skin"});
+                "ppe_tolerance", "ppe_max_iterations", "ppe_max_failures", "ppe_preconditioner",
+                "neighbor_skin"});
   m.re_small = r.number("re_small", m.re_small, in(1.5, 5.0, "[]"));
   Range re_large_range = in(m.re_small, 6.0, "[]");
   re_large_range.lo_name = "method.re_small";
@@ -250,6 +254,8 @@ void readMethod(const TableReader& top, MethodConfig& m) {
   m.ppe_tolerance = r.number("ppe_tolerance", m.ppe_tolerance, in(0.0, 1e-2, "(]"));
   m.ppe_max_iterations =
       r.integer("ppe_max_iterations", m.ppe_max_iterations, 1, std::numeric_limits<int>::max());
+  m.ppe_max_failures =
+      r.integer("ppe_max_failures", m.ppe_max_failures, 0, std::numeric_limits<int>::max());
   m.ppe_preconditioner = r.choice("ppe_preconditioner", m.ppe_preconditioner, {"jacobi", "none"});
   m.neighbor_skin = r.number("neighbor_skin", m.neighbor_skin, in(0.0, 2.0, "[]"));
 }

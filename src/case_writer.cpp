@@ -91,6 +91,7 @@ void writeMethod(std::ostream& os, const MethodConfig& m) {
      << "collision_restitution = " << num(m.collision_restitution) << "\n"
      << "ppe_tolerance = " << num(m.ppe_tolerance) << "\n"
      << "ppe_max_iterations = " << m.ppe_max_iterations << "\n"
+     << "ppe_max_failures = " << m.ppe_max_failures << "\n"
      << "ppe_preconditioner = " << str(m.ppe_preconditioner) << "\n"
      << "neighbor_skin = " << num(m.neighbor_skin) << "\n\n";
 }
@@ -130,7 +131,9 @@ std::string caseToToml(const CaseConfig& c) {
      << "snapshot_interval = " << num(c.time.snapshot_interval) << "\n"
      << "courant_max = " << num(c.time.courant_max) << "\n"
      << "courant_action = " << str(c.time.courant_action) << "\n"
-     << "step_min = " << num(c.time.step_min) << "\n\n"
+     << "step_min = " << num(c.time.step_min) << "\n"
+     << "checkpoint_interval = " << num(c.time.checkpoint_interval) << "\n"
+     << "checkpoint_wall_interval = " << num(c.time.checkpoint_wall_interval) << "\n\n"
      << "[physics]\n"
      << "density = " << num(c.physics.density) << "\n"
      << "kinematic_viscosity = " << num(c.physics.kinematic_viscosity) << "\n"

@@ -3,6 +3,7 @@
 // independent of the thread count (no atomics, no order-dependent reductions).
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <vector>
 
@@ -33,6 +34,28 @@ double deterministicSum(std::size_t n, F&& f) {
   });
   double total = 0.0;
   for (std::size_t b = 0; b < blocks; ++b) total += partial[b];
+  return total;
+}
+
+/// Calls f(begin, end) -> std::array<double, K> for fixed blocks [begin, end) of [0, n) in
+/// parallel; f returns the block's partial sums (kept in registers: writing them into the
+/// shared array row by row would false-share cache lines between threads). Returns the K
+/// totals, summed over blocks in order: a loop and its reductions fused in one pass, still
+/// independent of the thread count.
+template <int K, class F>
+std::array<double, K> blockedSums(std::size_t n, F&& f) {
+  constexpr std::size_t kBlock = 2048;
+  const std::size_t blocks = (n + kBlock - 1) / kBlock;
+  thread_local std::vector<std::array<double, K>> partial;
+  partial.assign(blocks, std::array<double, K>{});
+  auto* out = partial.data();
+  parallelFor(blocks, [&](std::size_t b) {
+    const std::size_t end = (b + 1) * kBlock < n ? (b + 1) * kBlock : n;
+    out[b] = f(b * kBlock, end);
+  });
+  std::array<double, K> total{};
+  for (std::size_t b = 0; b < blocks; ++b)
+    for (int k = 0; k < K; ++k) total[k] += partial[b][k];
   return total;
 }
 

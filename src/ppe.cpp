@@ -116,17 +116,35 @@ CgResult solveCg(const CsrMatrix& a, const std::vector<double>& b, std::vector<d
   double r_norm = std::sqrt(deterministicSum(n, [&](std::size_t i) { return r[i] * r[i]; }));
   const double target = tolerance * b_norm;
   int it = 0;
+  // Three fused passes per iteration (q = A d with d·q; the x, r, z updates with r·z and
+  // r·r; the new direction) instead of six loops and reductions.
   while (r_norm > target && it < max_iterations) {
-    a.multiply(d, q);
-    const double dq = deterministicSum(n, [&](std::size_t i) { return d[i] * q[i]; });
-    const double alpha = rz / dq;
-    parallelFor(n, [&](std::size_t i) {
-      x[i] += alpha * d[i];
-      r[i] -= alpha * q[i];
-      z[i] = inv[i] * r[i];
+    const auto dq = blockedSums<1>(n, [&](std::size_t lo, std::size_t hi) {
+      double s = 0.0;
+      for (std::size_t i = lo; i < hi; ++i) {
+        double qi = 0.0;
+        for (std::uint32_t k = a.start[i]; k < a.start[i + 1]; ++k) qi += a.val[k] * d[a.col[k]];
+        q[i] = qi;
+        s += d[i] * qi;
+      }
+      return std::array<double, 1>{s};
     });
-    const double rz_new = deterministicSum(n, [&](std::size_t i) { return r[i] * z[i]; });
-    r_norm = std::sqrt(deterministicSum(n, [&](std::size_t i) { return r[i] * r[i]; }));
+    const double alpha = rz / dq[0];
+    const auto sums = blockedSums<2>(n, [&](std::size_t lo, std::size_t hi) {
+      double rz_block = 0.0, rr_block = 0.0;
+      for (std::size_t i = lo; i < hi; ++i) {
+        x[i] += alpha * d[i];
+        const double ri = r[i] - alpha * q[i];
+        const double zi = inv[i] * ri;
+        r[i] = ri;
+        z[i] = zi;
+        rz_block += ri * zi;
+        rr_block += ri * ri;
+      }
+      return std::array<double, 2>{rz_block, rr_block};
+    });
+    const double rz_new = sums[0];
+    r_norm = std::sqrt(sums[1]);
     const double beta = rz_new / rz;
     rz = rz_new;
     parallelFor(n, [&](std::size_t i) { d[i] = z[i] + beta * d[i]; });
