@@ -118,8 +118,13 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
               config.method.re_large);
   std::printf("lattice: pnd0 small=%.4f large=%.4f  lambda0 large=%.4f l0^2\n", small.pnd0,
               large.pnd0, large.lambda0 / (l0 * l0));
-  std::printf("time: dt=%.4g s end=%.4g s steps=%ld (fixed dt)\n", config.time.step,
-              config.time.end, steps);
+  if (config.time.courant_action == "adapt") {
+    std::printf("time: dt<=%.4g s (Courant-adapted, C<=%.3g) end=%.4g s steps>=%ld\n",
+                config.time.step, config.time.courant_max, config.time.end, steps);
+  } else {
+    std::printf("time: dt=%.4g s end=%.4g s steps=%ld (fixed dt)\n", config.time.step,
+                config.time.end, steps);
+  }
   std::printf("bodies: %zu  fluids: %zu  probes: %zu\n", config.bodies.size(), config.fluids.size(),
               config.probes.size());
   const double bytes = static_cast<double>(c.total) * greenmps::kBytesPerParticle +
@@ -195,6 +200,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000000));
   bench->add_option("--case", bench_options.case_file, "a [green_water] case file instead of C4");
   bench->add_option("--json", bench_options.json_path, "where to write the results");
+  bench->add_option("--set", bench_options.overrides, "override a case key: KEY=VALUE");
 
   CLI11_PARSE(app, argc, argv);
   try {

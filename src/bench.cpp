@@ -72,7 +72,9 @@ int runBench(const BenchOptions& o) {
   char res[64], step[64];
   std::snprintf(res, sizeof(res), "green_water.resolution=%d", o.resolution);
   std::snprintf(step, sizeof(step), "time.step=%.17g", dt);
-  const CaseConfig config = loadCase(file, {res, step});
+  std::vector<std::string> sets = {res, step};
+  sets.insert(sets.end(), o.overrides.begin(), o.overrides.end());
+  const CaseConfig config = loadCase(file, sets);
 
   Particles<2> p = buildParticles(config);
   MpsSolver<2> solver(config);
@@ -94,8 +96,8 @@ int runBench(const BenchOptions& o) {
     // 4-byte row start) and the vector passes (x, r, z, q, d, 1/diag: 19 doubles per row).
     const CsrMatrix& a = solver.lastMatrix();
     solve_bytes += static_cast<double>(info.ppe_iterations + 1) *
-                   (12.0 * static_cast<double>(a.val.size()) + (4.0 + 19.0 * 8.0) *
-                                                                    static_cast<double>(a.rows));
+                   (12.0 * static_cast<double>(a.val.size()) +
+                    (4.0 + 19.0 * 8.0) * static_cast<double>(a.rows));
     if (s % sample_every == 0) {
       const double tp = omp_get_wtime();
       for (const auto& probe : probes) probe->sample(p);
@@ -114,9 +116,10 @@ int runBench(const BenchOptions& o) {
   const double bandwidth = triadBandwidth();
   const double solve_bandwidth = pt.solve > 0 ? solve_bytes / pt.solve : 0.0;
 
-  std::printf("greenmps bench %s (%s): C4 without protection, h1/l0 = %d, dt = %.3g s, %d steps, "
-              "%d threads\n",
-              kVersion, kGitCommit, o.resolution, dt, o.steps, threadCount());
+  std::printf(
+      "greenmps bench %s (%s): C4 without protection, h1/l0 = %d, dt = %.3g s, %d steps, "
+      "%d threads\n",
+      kVersion, kGitCommit, o.resolution, dt, o.steps, threadCount());
   std::printf("particles: %zu (fluid %zu)   neighbour-list entries %zu\n", p.size(),
               p.count(Kind::fluid), solver.neighbours().entries());
   struct Row {

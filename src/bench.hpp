@@ -3,15 +3,17 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace greenmps {
 
 struct BenchOptions {
-  int resolution = 64;     // h1/l0 of the C4 green-water case without protection
-  int threads = 0;         // 0: OpenMP default
-  int steps = 200;         // time steps from t = 0
-  std::string case_file;   // default: <source>/cases/green-water/c4-none.toml
+  int resolution = 64;    // h1/l0 of the C4 green-water case without protection
+  int threads = 0;        // 0: OpenMP default
+  int steps = 200;        // time steps from t = 0
+  std::string case_file;  // default: <source>/cases/green-water/c4-none.toml
   std::string json_path = "bench.json";
+  std::vector<std::string> overrides;  // extra --set KEY=VALUE, applied after the defaults
 };
 
 /// Runs the benchmark, prints the table and the last line "throughput: N particle-steps/s",

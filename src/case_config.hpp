@@ -101,8 +101,9 @@ struct MethodConfig {
   double ppe_tolerance = 1.0e-8;  // relative residual ‖r‖/‖b‖
   int ppe_max_iterations = 2000;
   int ppe_max_failures = 20;  // stop after this many consecutive unconverged PPEs; 0 = never
-  std::string ppe_preconditioner = "jacobi";  // "jacobi" | "none"
-  double neighbor_skin = 0.3;                 // Verlet skin [l0]
+  std::string ppe_preconditioner = "two-level";  // "two-level" | "jacobi" | "none"
+  double ppe_coarse_size = 4.0;                  // two-level: side of the aggregation cells [l0]
+  double neighbor_skin = 0.3;                    // Verlet skin [l0]
 };
 
 struct DomainConfig {

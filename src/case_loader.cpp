@@ -232,7 +232,7 @@ void readMethod(const TableReader& top, MethodConfig& m) {
                 "compressibility", "disturbance_speed", "surface_beta", "surface_delta",
                 "dummy_in_gradient", "collision", "collision_distance", "collision_restitution",
                 "ppe_tolerance", "ppe_max_iterations", "ppe_max_failures", "ppe_preconditioner",
-                "neighbor_skin"});
+                "ppe_coarse_size", "neighbor_skin"});
   m.re_small = r.number("re_small", m.re_small, in(1.5, 5.0, "[]"));
   Range re_large_range = in(m.re_small, 6.0, "[]");
   re_large_range.lo_name = "method.re_small";
@@ -256,7 +256,9 @@ void readMethod(const TableReader& top, MethodConfig& m) {
       r.integer("ppe_max_iterations", m.ppe_max_iterations, 1, std::numeric_limits<int>::max());
   m.ppe_max_failures =
       r.integer("ppe_max_failures", m.ppe_max_failures, 0, std::numeric_limits<int>::max());
-  m.ppe_preconditioner = r.choice("ppe_preconditioner", m.ppe_preconditioner, {"jacobi", "none"});
+  m.ppe_preconditioner =
+      r.choice("ppe_preconditioner", m.ppe_preconditioner, {"jacobi", "two-level", "none"});
+  m.ppe_coarse_size = r.number("ppe_coarse_size", m.ppe_coarse_size, in(1.0, 64.0, "[]"));
   m.neighbor_skin = r.number("neighbor_skin", m.neighbor_skin, in(0.0, 2.0, "[]"));
 }
 

@@ -93,6 +93,7 @@ void writeMethod(std::ostream& os, const MethodConfig& m) {
      << "ppe_max_iterations = " << m.ppe_max_iterations << "\n"
      << "ppe_max_failures = " << m.ppe_max_failures << "\n"
      << "ppe_preconditioner = " << str(m.ppe_preconditioner) << "\n"
+     << "ppe_coarse_size = " << num(m.ppe_coarse_size) << "\n"
      << "neighbor_skin = " << num(m.neighbor_skin) << "\n\n";
 }
 

@@ -1,6 +1,8 @@
 // The MPS weight function and the lattice constants pnd0 and λ0 (paper Eq. 2–3).
 #pragma once
 
+#include <cmath>
+
 #include "vec.hpp"
 
 namespace greenmps {
@@ -8,6 +10,12 @@ namespace greenmps {
 /// w(r) = r_e / r − 1 for 0 < r ≤ r_e, 0 otherwise (paper Eq. 2).
 inline double weight(double r, double re) {
   return (r > 0.0 && r < re) ? re / r - 1.0 : 0.0;
+}
+
+/// The same from r²: the square root is taken only inside the support, which most entries
+/// of a Verlet list (cut at the large radius) are not for the small radius.
+inline double weightFromSquared(double r2, double re) {
+  return (r2 > 0.0 && r2 < re * re) ? re / std::sqrt(r2) - 1.0 : 0.0;
 }
 
 /// Constants of a fully filled square (Dim = 2) or cubic (Dim = 3) lattice of spacing l0,

@@ -20,7 +20,7 @@ void computePnd(const Particles<Dim>& p, const NeighborList<Dim>& nl, double re,
   parallelFor(p.size(), [&](std::size_t i) {
     double s = 0.0;
     for (const auto* j = nl.begin(i); j != nl.end(i); ++j)
-      s += weight((p.position[*j] - p.position[i]).norm(), re);
+      s += weightFromSquared((p.position[*j] - p.position[i]).squaredNorm(), re);
     pnd[i] = s;
   });
 }
@@ -40,7 +40,7 @@ std::size_t detectFreeSurface(Particles<Dim>& p, const NeighborList<Dim>& nl,
       int count = 0;
       for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
         const Vec<Dim> r = p.position[*j] - p.position[i];
-        const double w = weight(r.norm(), re);
+        const double w = weightFromSquared(r.squaredNorm(), re);
         if (w <= 0.0) continue;
         centroid += w * r;
         sum_w += w;
@@ -64,7 +64,7 @@ double centroidDeviation(const Particles<Dim>& p, const NeighborList<Dim>& nl, s
   double sum_w = 0.0;
   for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
     const Vec<Dim> r = p.position[*j] - p.position[i];
-    const double w = weight(r.norm(), re);
+    const double w = weightFromSquared(r.squaredNorm(), re);
     centroid += w * r;
     sum_w += w;
   }
@@ -83,7 +83,7 @@ void laplacianVector(const Particles<Dim>& p, const NeighborList<Dim>& nl,
     Vec<Dim> s = Vec<Dim>::Zero();
     if (p.kind[i] == Kind::fluid) {
       for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
-        const double w = weight((p.position[*j] - p.position[i]).norm(), re);
+        const double w = weightFromSquared((p.position[*j] - p.position[i]).squaredNorm(), re);
         s += w * (phi[*j] - phi[i]);
       }
     }
@@ -99,7 +99,7 @@ double divergenceAt(const Particles<Dim>& p, const NeighborList<Dim>& nl,
   for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
     const Vec<Dim> r = p.position[*j] - p.position[i];
     const double r2 = r.squaredNorm();
-    const double w = weight(std::sqrt(r2), re);
+    const double w = weightFromSquared(r2, re);
     if (w > 0.0) s += (u[*j] - u[i]).dot(r) * w / r2;
   }
   return Dim / pnd0 * s;
@@ -114,7 +114,7 @@ Vec<Dim> gradientAt(const Particles<Dim>& p, const NeighborList<Dim>& nl,
   for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
     const Vec<Dim> r = p.position[*j] - p.position[i];
     const double r2 = r.squaredNorm();
-    const double w = weight(std::sqrt(r2), re);
+    const double w = weightFromSquared(r2, re);
     if (w > 0.0) s += (phi[*j] - phi[i]) * w / r2 * r;
   }
   return Dim / pnd0 * s;
@@ -127,7 +127,7 @@ double laplacianAt(const Particles<Dim>& p, const NeighborList<Dim>& nl,
                    double pnd0) {
   double s = 0.0;
   for (const auto* j = nl.begin(i); j != nl.end(i); ++j)
-    s += weight((p.position[*j] - p.position[i]).norm(), re) * (phi[*j] - phi[i]);
+    s += weightFromSquared((p.position[*j] - p.position[i]).squaredNorm(), re) * (phi[*j] - phi[i]);
   return 2.0 * Dim / (lambda0 * pnd0) * s;
 }
 

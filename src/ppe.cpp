@@ -4,6 +4,7 @@
 // so the solve is both parallel and bit-identical for any thread count.
 #include "ppe.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "kernel.hpp"
@@ -66,7 +67,7 @@ void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
     double diag = coef.compressibility;
     for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
       if (p.kind[*j] == Kind::dummy) continue;
-      const double w = weight((p.position[*j] - p.position[i]).norm(), re);
+      const double w = weightFromSquared((p.position[*j] - p.position[i]).squaredNorm(), re);
       if (w <= 0.0) continue;
       diag += c * w;
       if (unknown_of[*j] >= 0) {
@@ -83,7 +84,7 @@ void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
 
 CgResult solveCg(const CsrMatrix& a, const std::vector<double>& b, std::vector<double>& x,
                  double tolerance, int max_iterations, const std::string& preconditioner,
-                 CgWorkspace& work) {
+                 CgWorkspace& work, const CoarseCorrection* coarse) {
   const std::size_t n = a.rows;
   CgResult result;
   x.resize(n, 0.0);
@@ -103,15 +104,17 @@ CgResult solveCg(const CsrMatrix& a, const std::vector<double>& b, std::vector<d
   q.resize(n);
   d.resize(n);
   inv.resize(n);
-  const bool jacobi = preconditioner == "jacobi";
+  const bool jacobi = preconditioner == "jacobi" || preconditioner == "two-level";
+  const bool two_level = coarse != nullptr && coarse->ready();
   parallelFor(n, [&](std::size_t i) { inv[i] = jacobi ? 1.0 / a.diag[i] : 1.0; });
 
   a.multiply(x, q);
   parallelFor(n, [&](std::size_t i) {
     r[i] = b[i] - q[i];
     z[i] = inv[i] * r[i];
-    d[i] = z[i];
   });
+  if (two_level) coarse->addTo(r, z);
+  parallelFor(n, [&](std::size_t i) { d[i] = z[i]; });
   double rz = deterministicSum(n, [&](std::size_t i) { return r[i] * z[i]; });
   double r_norm = std::sqrt(deterministicSum(n, [&](std::size_t i) { return r[i] * r[i]; }));
   const double target = tolerance * b_norm;
@@ -143,8 +146,12 @@ CgResult solveCg(const CsrMatrix& a, const std::vector<double>& b, std::vector<d
       }
       return std::array<double, 2>{rz_block, rr_block};
     });
-    const double rz_new = sums[0];
+    double rz_new = sums[0];
     r_norm = std::sqrt(sums[1]);
+    if (two_level) {
+      coarse->addTo(r, z);
+      rz_new = deterministicSum(n, [&](std::size_t i) { return r[i] * z[i]; });
+    }
     const double beta = rz_new / rz;
     rz = rz_new;
     parallelFor(n, [&](std::size_t i) { d[i] = z[i] + beta * d[i]; });
@@ -154,6 +161,58 @@ CgResult solveCg(const CsrMatrix& a, const std::vector<double>& b, std::vector<d
   result.residual = r_norm / b_norm;
   result.converged = r_norm <= target;
   return result;
+}
+
+void CoarseCorrection::setup(const CsrMatrix& a, const std::vector<std::int32_t>& aggregate_of,
+                             const std::vector<std::int32_t>& members,
+                             const std::vector<std::uint32_t>& member_start) {
+  aggregate_of_ = aggregate_of;
+  const std::size_t aggregates = member_start.size() - 1;
+  // A_c = R A Rᵀ: row a sums A_ij over the rows i of aggregate a, by column aggregate. An
+  // aggregate couples to a few neighbouring cells only, so a short list per row is enough;
+  // each row is summed in a fixed order by one thread: deterministic.
+  rows_.resize(aggregates);
+  parallelFor(aggregates, [&](std::size_t g) {
+    auto& row = rows_[g];
+    row.clear();
+    std::size_t hit = 0;  // columns come in index order, so runs share an aggregate
+    for (std::uint32_t m = member_start[g]; m < member_start[g + 1]; ++m) {
+      const std::size_t i = static_cast<std::size_t>(members[m]);
+      for (std::uint32_t k = a.start[i]; k < a.start[i + 1]; ++k) {
+        const std::int32_t b = aggregate_of[static_cast<std::size_t>(a.col[k])];
+        if (hit < row.size() && row[hit].first == b) {
+          row[hit].second += a.val[k];
+          continue;
+        }
+        hit = 0;
+        while (hit < row.size() && row[hit].first != b) ++hit;
+        if (hit == row.size()) row.emplace_back(b, 0.0);
+        row[hit].second += a.val[k];
+      }
+    }
+    std::sort(row.begin(), row.end());
+  });
+  Eigen::SparseMatrix<double>& ac = ac_;
+  ac.resize(static_cast<Eigen::Index>(aggregates), static_cast<Eigen::Index>(aggregates));
+  std::size_t nnz = 0;
+  for (const auto& row : rows_) nnz += row.size();
+  ac.reserve(static_cast<Eigen::Index>(nnz));
+  // A_c is symmetric: row g is column g of the column-major matrix.
+  for (std::size_t g = 0; g < aggregates; ++g) {
+    ac.startVec(static_cast<Eigen::Index>(g));
+    for (const auto& [b, v] : rows_[g]) ac.insertBack(b, static_cast<Eigen::Index>(g)) = v;
+  }
+  ac.finalize();
+  llt_.compute(ac);
+  ready_ = llt_.info() == Eigen::Success;
+  rc_.resize(static_cast<Eigen::Index>(aggregates));
+}
+
+void CoarseCorrection::addTo(const std::vector<double>& r, std::vector<double>& z) const {
+  rc_.setZero();
+  for (std::size_t i = 0; i < r.size(); ++i) rc_[aggregate_of_[i]] += r[i];
+  const Eigen::VectorXd xc = llt_.solve(rc_);
+  parallelFor(r.size(), [&](std::size_t i) { z[i] += xc[aggregate_of_[i]]; });
 }
 
 template std::size_t numberUnknowns<2>(const Particles<2>&, std::vector<std::int32_t>&,

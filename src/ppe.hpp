@@ -3,6 +3,7 @@
 // Jacobi-preconditioned conjugate-gradient solve with warm start.
 #pragma once
 
+#include <Eigen/SparseCholesky>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -60,10 +61,36 @@ struct CgWorkspace {
   std::vector<double> r, z, q, d, inv_diag;
 };
 
+/// The coarse part of the two-level additive preconditioner M⁻¹ = D⁻¹ + Rᵀ A_c⁻¹ R, where R
+/// sums the unknowns of each aggregate (piecewise-constant restriction) and A_c = R A Rᵀ is
+/// factorised exactly (Eigen's sparse Cholesky, serial, hence deterministic). Both terms are
+/// SPD, so M is a valid CG preconditioner; the coarse term removes the slow, smooth error
+/// modes that Jacobi alone needs ~√κ iterations for.
+class CoarseCorrection {
+ public:
+  /// aggregate_of[row] in [0, aggregates) for every row of a; every aggregate non-empty.
+  /// `members` lists the rows of each aggregate contiguously, `member_start` (aggregates + 1)
+  /// where each aggregate's rows begin.
+  void setup(const CsrMatrix& a, const std::vector<std::int32_t>& aggregate_of,
+             const std::vector<std::int32_t>& members,
+             const std::vector<std::uint32_t>& member_start);
+  /// z += Rᵀ A_c⁻¹ R r.
+  void addTo(const std::vector<double>& r, std::vector<double>& z) const;
+  bool ready() const { return ready_; }
+
+ private:
+  std::vector<std::int32_t> aggregate_of_;
+  Eigen::SimplicialLLT<Eigen::SparseMatrix<double>> llt_;
+  std::vector<std::vector<std::pair<std::int32_t, double>>> rows_;  // A_c by aggregate
+  Eigen::SparseMatrix<double> ac_;
+  mutable Eigen::VectorXd rc_;
+  bool ready_ = false;
+};
+
 /// Preconditioned CG for SPD A; x holds the initial guess (warm start) and the result.
 /// Stops when ‖r‖ ≤ tol ‖b‖. preconditioner: "jacobi" or "none".
 CgResult solveCg(const CsrMatrix& a, const std::vector<double>& b, std::vector<double>& x,
                  double tolerance, int max_iterations, const std::string& preconditioner,
-                 CgWorkspace& work);
+                 CgWorkspace& work, const CoarseCorrection* coarse = nullptr);
 
 }  // namespace greenmps

@@ -96,9 +96,21 @@ std::string describeNonFinite(const Particles<2>& p, const std::vector<Vec<2>>& 
       continue;
     if (bad++ == 0) first = i;
   }
-  if (first == p.size()) return "no non-finite fluid particle found (non-finite maximum speed)";
   std::ostringstream s;
   s.precision(6);
+  if (first == p.size()) {
+    // Every component finite but |u|² overflowed: name the fastest particle instead.
+    double fastest = -1.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const double u = p.velocity[i].cwiseAbs().maxCoeff();
+      if (p.kind[i] == Kind::fluid && u > fastest) {
+        fastest = u;
+        first = i;
+      }
+    }
+    if (first == p.size()) return "no fluid particle left";
+    s << "the speed overflows; fastest ";
+  }
   const auto& x = p.position[first];
   s << "fluid particle id " << p.id[first] << " at (" << x[0] << ", " << x[1] << ")";
   if (!x.allFinite() && first < start.size())

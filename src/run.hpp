@@ -52,7 +52,7 @@ struct ResourceEstimate {
   double largest_particles = 0.0;   // how many
   int largest_line = 0;             // its line in the case file
 };
-inline constexpr double kBytesPerParticle = 2500.0;
+inline constexpr double kBytesPerParticle = 1500.0;  // measured 1.3 kB (docs/reliability.md)
 inline constexpr double kBytesPerLatticeNode = 16.0;
 inline constexpr double kParticleStepsPerThreadSecond = 2.0e5;
 ResourceEstimate estimateResources(const CaseConfig& config);

@@ -114,6 +114,7 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     coef.compressibility = rho_ * method_.compressibility / (dt * dt);
     assemblePpeMatrix(p, nl_, unknown_of_, particle_of_, coef, matrix_);
     buildRhs(p);
+    if (method_.ppe_preconditioner == "two-level") buildCoarse(p);
   }
   // 6. Solve (warm start from the previous pressure); P = 0 on the free surface.
   {
@@ -121,7 +122,8 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     x_.resize(info.unknowns);
     parallelFor(info.unknowns, [&](std::size_t k) { x_[k] = p.pressure[particle_of_[k]]; });
     const CgResult cg = solveCg(matrix_, rhs_, x_, method_.ppe_tolerance,
-                                method_.ppe_max_iterations, method_.ppe_preconditioner, cg_);
+                                method_.ppe_max_iterations, method_.ppe_preconditioner, cg_,
+                                method_.ppe_preconditioner == "two-level" ? &coarse_ : nullptr);
     info.ppe_iterations = cg.iterations;
     info.ppe_residual = cg.residual;
     info.ppe_converged = cg.converged;
@@ -211,7 +213,7 @@ void MpsSolver<Dim>::pressureGradient(const Particles<Dim>& p) {
         if (!counts(*j)) continue;
         const Vec<Dim> r = p.position[*j] - p.position[i];
         const double r2 = r.squaredNorm();
-        const double w = weight(std::sqrt(r2), re);
+        const double w = weightFromSquared(r2, re);
         if (w <= 0.0) continue;
         const double pj = p.pressure[*j];  // dummy: 0, or mirrored (setDummyPressure)
         double dp = 0.0;
@@ -231,6 +233,39 @@ void MpsSolver<Dim>::pressureGradient(const Particles<Dim>& p) {
     }
     grad_p_[i] = c * g;
   });
+}
+
+template <int Dim>
+void MpsSolver<Dim>::buildCoarse(const Particles<Dim>& p) {
+  // Aggregates: square (cubic) cells of side ppe_coarse_size·l0, numbered in the order their
+  // first unknown appears, so the numbering depends only on the particle order.
+  const double h = method_.ppe_coarse_size * l0_;
+  const std::size_t n = particle_of_.size();
+  auto& keys = coarse_keys_;  // reused: no allocation inside the step once sized
+  keys.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Vec<Dim>& x = p.position[particle_of_[k]];
+    std::uint64_t key = 0;
+    for (int d = 0; d < Dim; ++d)
+      key = key * (std::uint64_t{1} << 21) +
+            static_cast<std::uint64_t>(std::floor(x[d] / h) + static_cast<double>(1 << 20));
+    keys[k] = {key, static_cast<std::uint32_t>(k)};
+  }
+  std::sort(keys.begin(), keys.end());  // by cell, then row: a fixed order
+  aggregate_of_.assign(n, -1);
+  std::size_t groups = 0;
+  for (std::size_t a = 0; a < n; ++a) {
+    if (a == 0 || keys[a].first != keys[a - 1].first) ++groups;
+    aggregate_of_[keys[a].second] = static_cast<std::int32_t>(groups - 1);
+  }
+  members_.resize(n);
+  member_start_.assign(groups + 1, 0);
+  for (std::size_t a = 0; a < n; ++a) {
+    members_[a] = static_cast<std::int32_t>(keys[a].second);
+    ++member_start_[static_cast<std::size_t>(aggregate_of_[keys[a].second]) + 1];
+  }
+  for (std::size_t g = 0; g < groups; ++g) member_start_[g + 1] += member_start_[g];
+  coarse_.setup(matrix_, aggregate_of_, members_, member_start_);
 }
 
 template <int Dim>

@@ -96,6 +96,11 @@ class MpsSolver {
   CsrMatrix matrix_;
   std::vector<double> rhs_, x_;
   CgWorkspace cg_;
+  CoarseCorrection coarse_;
+  std::vector<std::int32_t> aggregate_of_, members_;
+  std::vector<std::uint32_t> member_start_;
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> coarse_keys_;
+  void buildCoarse(const Particles<Dim>& p);
   PhaseTimes times_;
 };
 

@@ -80,3 +80,36 @@ add_test(NAME determinism_dam_break
                  ${CMAKE_SOURCE_DIR}/cases/dam-break.toml ${VAL}/determinism-dam-break
                  --set time.end=0.08 --set time.snapshot_interval=0)
 set_tests_properties(determinism_hydrostatic determinism_dam_break PROPERTIES LABELS validation TIMEOUT 600 PROCESSORS 2)
+
+# --- Reliability (docs/reliability.md) ------------------------------------------------------
+set(REL ${CMAKE_CURRENT_BINARY_DIR}/reliability)
+set(REL_SCRIPTS ${CMAKE_CURRENT_SOURCE_DIR}/reliability)
+# Every malformed or hostile case in tests/bad-cases/ (and a few generated ones) is refused by
+# `check` with one FILE:LINE: line and exit 2, within 10 s each. Labelled unit: the sanitizer
+# build runs it too.
+add_test(NAME bad_cases
+         COMMAND ${SYSTEM_PYTHON} -B ${REL_SCRIPTS}/bad_cases.py $<TARGET_FILE:greenmps>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/bad-cases ${REL}/bad-cases)
+set_tests_properties(bad_cases PROPERTIES LABELS "unit;reliability" TIMEOUT 300)
+# Checkpoint + SIGTERM / kill -9 + --resume: series, snapshots and final state byte-identical
+# to an uninterrupted run. Hydrostatic inside its gravity ramp (the solver's own time), and
+# the dam break with Courant-adapted dt (the last speed).
+add_test(NAME resume_hydrostatic
+         COMMAND ${SYSTEM_PYTHON} -B ${REL_SCRIPTS}/resume.py $<TARGET_FILE:greenmps>
+                 ${CMAKE_SOURCE_DIR}/cases/hydrostatic.toml ${REL}/resume-hydrostatic
+                 --set time.end=0.12 --set time.checkpoint_interval=0.04
+                 --set time.snapshot_interval=0.02)
+add_test(NAME resume_dam_break_adapt
+         COMMAND ${SYSTEM_PYTHON} -B ${REL_SCRIPTS}/resume.py $<TARGET_FILE:greenmps>
+                 ${CMAKE_SOURCE_DIR}/cases/dam-break.toml ${REL}/resume-dam-break
+                 --set time.end=0.07 --set time.checkpoint_interval=0.02
+                 --set time.snapshot_interval=0.01 --set time.courant_action=adapt
+                 --set time.courant_max=0.02)
+set_tests_properties(resume_hydrostatic resume_dam_break_adapt PROPERTIES
+                     LABELS reliability TIMEOUT 300)
+# Guarded runs: PPE failures, overflow, particles leaving, Courant warning, SIGINT; each
+# with its diagnostic, status, kept series and failure snapshot.
+add_test(NAME guards_dam_break
+         COMMAND ${SYSTEM_PYTHON} -B ${REL_SCRIPTS}/guards.py $<TARGET_FILE:greenmps>
+                 ${CMAKE_SOURCE_DIR}/cases/dam-break.toml ${REL}/guards)
+set_tests_properties(guards_dam_break PROPERTIES LABELS reliability TIMEOUT 300)

@@ -262,7 +262,7 @@ TEST(CaseLoader, MinimalCaseFillsDefaults) {
   EXPECT_EQ(c.method.collision, "koshizuka");
   EXPECT_EQ(c.method.ppe_tolerance, 1e-8);
   EXPECT_EQ(c.method.ppe_max_iterations, 2000);
-  EXPECT_EQ(c.method.ppe_preconditioner, "jacobi");
+  EXPECT_EQ(c.method.ppe_preconditioner, "two-level");
   EXPECT_EQ(c.method.neighbor_skin, 0.3);
   EXPECT_FALSE(c.domain.has_bounds);
   EXPECT_EQ(c.domain.max_outside_fraction, 0.01);

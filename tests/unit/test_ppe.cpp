@@ -4,6 +4,8 @@
 
 #include <Eigen/Dense>
 #include <Eigen/Sparse>
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "geometry.hpp"
@@ -96,4 +98,58 @@ TEST(Ppe, DummyParticlesHaveNoEquationAndSurfaceIsDirichlet) {
   }
   EXPECT_GT(dummies, 0u);
   EXPECT_GT(surface, 0u);
+}
+
+TEST(Ppe, TwoLevelPreconditionerGivesTheSameSolutionInFewerIterations) {
+  // The coarse correction must not change the solution (same system, same tolerance), only
+  // the iteration count: Jacobi needs ~√κ iterations for the smooth error modes.
+  CaseConfig config = test::tankCase(0.3, 0.12, 0.15, 0.005);
+  config.method.ppe_preconditioner = "two-level";
+  Particles<2> p = buildParticles(config);
+  MpsSolver<2> solver{config};
+  solver.initialize(p);
+  solver.step(p, 1e-4);
+  const CsrMatrix& a = solver.lastMatrix();
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::vector<double> b(a.rows);
+  for (auto& v : b) v = n(rng);
+  // Aggregates of 4 × 4 lattice cells, as the solver builds them.
+  std::vector<std::int32_t> unknown_of, particle_of;
+  numberUnknowns(p, unknown_of, particle_of);
+  ASSERT_EQ(particle_of.size(), a.rows);
+  std::vector<std::pair<long, std::int32_t>> keys;
+  for (std::size_t k = 0; k < particle_of.size(); ++k) {
+    const auto& x = p.position[particle_of[k]];
+    keys.emplace_back(static_cast<long>(std::floor(x[0] / 0.02) + 100) * 100000 +
+                          static_cast<long>(std::floor(x[1] / 0.02) + 100),
+                      static_cast<std::int32_t>(k));
+  }
+  std::sort(keys.begin(), keys.end());
+  std::vector<std::int32_t> agg(a.rows), members;
+  std::vector<std::uint32_t> start{0};
+  for (std::size_t m = 0; m < keys.size(); ++m) {
+    if (m > 0 && keys[m].first != keys[m - 1].first) start.push_back(static_cast<std::uint32_t>(m));
+    agg[keys[m].second] = static_cast<std::int32_t>(start.size() - 1);
+    members.push_back(keys[m].second);
+  }
+  start.push_back(static_cast<std::uint32_t>(keys.size()));
+  CoarseCorrection coarse;
+  coarse.setup(a, agg, members, start);
+  ASSERT_TRUE(coarse.ready());
+
+  CgWorkspace w;
+  std::vector<double> x_jacobi(a.rows, 0.0), x_two(a.rows, 0.0);
+  const CgResult rj = solveCg(a, b, x_jacobi, 1e-10, 5000, "jacobi", w);
+  const CgResult rt = solveCg(a, b, x_two, 1e-10, 5000, "two-level", w, &coarse);
+  ASSERT_TRUE(rj.converged);
+  ASSERT_TRUE(rt.converged);
+  EXPECT_LT(rt.iterations, rj.iterations / 2);
+  double diff = 0.0, norm = 0.0;
+  for (std::size_t i = 0; i < a.rows; ++i) {
+    diff += (x_two[i] - x_jacobi[i]) * (x_two[i] - x_jacobi[i]);
+    norm += x_jacobi[i] * x_jacobi[i];
+  }
+  // Both within κ · 1e-10 of the exact solution (κ < 5000): they agree to 1e-6.
+  EXPECT_LT(std::sqrt(diff / norm), 1e-6);
 }

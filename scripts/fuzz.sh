@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Builds the case-loader fuzz target (tests/fuzz/) with Debian's clang-14 libFuzzer plus
+# address and undefined-behaviour sanitizers, seeds the corpus from cases/ and tests/bad-cases/,
+# and fuzzes for a bounded time. Any crash, sanitizer report or escaped exception fails.
+# Usage: scripts/fuzz.sh [SECONDS] (default 60); GREENMPS_FUZZ_DIR sets the work folder
+# (default build/fuzz); crashes are saved there as crash-*.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-60}
+scripts/install-deps.sh
+dir=${GREENMPS_FUZZ_DIR:-build/fuzz}
+mkdir -p "$dir/corpus" "$dir/obj"
+cxx=clang++-14
+# toml++ is compiled in (header-only) so that its parser is instrumented too. NDEBUG as in the
+# shipped library: toml++ 3.3's debug assertions abort on "[[=" and "[[[1]]]" (a precondition
+# of parse_key, upstream marzer/tomlplusplus#301); the release parser reports a syntax error
+# (tests/bad-cases/toml-header-*.toml), which is what the binary runs. Likewise
+# -fno-sanitize=unreachable: toml++ 3.3's is_non_ascii_whitespace() reaches TOML_UNREACHABLE
+# for U+FC6E..U+FEFE (tests/bad-cases/toml-unicode-fefd.toml; docs/reliability.md).
+flags=(-std=c++20 -O1 -g -DNDEBUG -fno-omit-frame-pointer
+       -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize=unreachable
+       -fno-sanitize-recover=undefined
+       -DTOML_HEADER_ONLY=1 -DTOML_SHARED_LIB=0 -Isrc)
+sources=(src/case_loader.cpp src/toml_reader.cpp src/case_writer.cpp src/green_water.cpp
+         tests/fuzz/fuzz_case_loader.cpp)
+objects=()
+for s in "${sources[@]}"; do
+  o="$dir/obj/$(basename "${s%.cpp}").o"
+  if [ ! -f "$o" ] || [ "$s" -nt "$o" ] || [ -n "$(find src -name '*.hpp' -newer "$o")" ]; then
+    "$cxx" "${flags[@]}" -c "$s" -o "$o"
+  fi
+  objects+=("$o")
+done
+"$cxx" -fsanitize=fuzzer,address,undefined "${objects[@]}" -o "$dir/fuzz_case_loader"
+cp cases/*.toml cases/green-water/*.toml tests/bad-cases/*.toml "$dir/corpus/"
+echo "fuzz: $seconds s on the case loader, corpus $(ls "$dir/corpus" | wc -l) files"
+set +e
+"$dir/fuzz_case_loader" -max_total_time="$seconds" -max_len=65536 -timeout=10 \
+  -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$dir/" "$dir/corpus" \
+  >"$dir/fuzz.log" 2>&1
+status=$?
+set -e
+grep -v -E '^#[0-9]+\s+(NEW|REDUCE|pulse)' "$dir/fuzz.log" | tail -n 40
+if [ "$status" -ne 0 ]; then
+  echo "fuzz: FAILED (exit $status); reproduce with $dir/fuzz_case_loader $dir/crash-*" >&2
+  exit 1
+fi
+echo "fuzz: no crash in $seconds s"

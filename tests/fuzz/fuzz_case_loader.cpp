@@ -1,0 +1,34 @@
+// libFuzzer target for the case loader (scripts/fuzz.sh): any bytes either load or give a
+// CaseError; nothing else may escape, crash or trip the sanitizers. A case that loads must
+// also survive its own round trip: caseToToml() reads back to the same text.
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <string_view>
+
+#include "case_loader.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string_view text(reinterpret_cast<const char*>(data), size);
+  greenmps::CaseConfig config;
+  try {
+    config = greenmps::loadCaseFromString(text, "fuzz.toml");
+  } catch (const greenmps::CaseError&) {
+    return 0;  // refused with FILE:LINE: message: the expected outcome for most inputs
+  }
+  const std::string as_run = greenmps::caseToToml(config);
+  try {
+    const std::string again = greenmps::caseToToml(greenmps::loadCaseFromString(as_run, "as-run"));
+    if (again != as_run) {
+      std::fprintf(stderr, "case as run does not read back to itself:\n%s\n---\n%s\n",
+                   as_run.c_str(), again.c_str());
+      std::abort();
+    }
+  } catch (const greenmps::CaseError& e) {
+    std::fprintf(stderr, "case as run is refused: %s\n%s\n", e.what(), as_run.c_str());
+    std::abort();
+  }
+  return 0;
+}

@@ -1,0 +1,112 @@
+#!/usr/bin/env python3
+"""Guarded runs: each fault stops (or warns) with a diagnosis, and nothing is lost.
+
+Short dam-break runs into WORKDIR, one per fault:
+  ppe        method.ppe_max_iterations = 1: stopped after method.ppe_max_failures failures;
+  overflow   gravity 1e306: non-finite state, diagnostic names a particle id and position;
+  outside    a [domain] the surge leaves: particles removed, logged, run stopped;
+  courant    Δt ten times too large with courant_action "warn": warned in log.txt;
+  sigint     SIGINT: exit 130, status "interrupted", a checkpoint to resume from.
+A failed run must exit 3, record status "failed" and the reason in provenance.json, say
+what happened in log.txt, keep its series rows, and write a snapshot of the failed state
+listed in vtk/particles.pvd.
+
+Usage: guards.py GREENMPS CASE.toml WORKDIR
+"""
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+
+def main():
+    if len(sys.argv) != 4:
+        print(__doc__)
+        return 2
+    exe, case, work = sys.argv[1:]
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+    failures = []
+
+    def run(name, *sets, expect_rc):
+        out = os.path.join(work, name)
+        cmd = [exe, "run", case, "--out", out, "--threads", "1", "--set", "time.end=0.02"]
+        for s in sets:
+            cmd += ["--set", s]
+        r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                           timeout=120)
+        with open(os.path.join(out, "provenance.json")) as f:
+            prov = json.load(f)
+        with open(os.path.join(out, "log.txt")) as f:
+            log = f.read()
+        print(f"{name}: exit {r.returncode}, status {prov['status']}: {prov['reason'][:160]}")
+        if r.returncode != expect_rc:
+            failures.append(f"{name}: exit {r.returncode}, expected {expect_rc}")
+        return out, prov, log
+
+    def check_failed(name, out, prov, log, reason_regex, log_regex):
+        if prov["status"] != "failed":
+            failures.append(f"{name}: status {prov['status']}")
+        if not re.search(reason_regex, prov["reason"]):
+            failures.append(f"{name}: reason does not match /{reason_regex}/")
+        if not re.search(log_regex, log) or "# run failed: " not in log:
+            failures.append(f"{name}: log.txt lacks /{log_regex}/ or '# run failed'")
+        with open(os.path.join(out, "series", "front.csv")) as f:
+            rows = sum(1 for _ in f) - 1
+        if rows < 1:
+            failures.append(f"{name}: no series rows kept")
+        m = re.search(r"# snapshot of the failed state: (vtk/\S+\.vtu)", log)
+        with open(os.path.join(out, "vtk", "particles.pvd")) as f:
+            pvd = f.read()
+        if not m or not os.path.exists(os.path.join(out, m.group(1))) or \
+                os.path.basename(m.group(1)) not in pvd:
+            failures.append(f"{name}: no failure snapshot listed in the pvd")
+
+    out, prov, log = run("ppe", "method.ppe_max_iterations=1", "method.ppe_max_failures=5",
+                         expect_rc=3)
+    check_failed("ppe", out, prov, log, r"did not converge for 5 consecutive steps.*step 5",
+                 r"# warning: t=\S+ s step 1: PPE did not converge in 1 iterations "
+                 r"\(relative residual \S+\)")
+
+    out, prov, log = run("overflow", "physics.gravity=[0.0, -1e306]", expect_rc=3)
+    check_failed("overflow", out, prov, log,
+                 r"at t = \S+ s \(step \d+\): .*particle id \d+ at \(\S+, \S+\)", r"particle id")
+
+    out, prov, log = run("outside", "domain.min=[-0.02, -0.02]", "domain.max=[0.147, 0.4]", "domain.max_outside_fraction=0",
+                         expect_rc=3)
+    check_failed("outside", out, prov, log, r"fluid particles left the domain by t = ",
+                 r"# t=\S+ s: fluid particle id \d+ left the domain at \(\S+, \S+\) and was removed")
+
+    out, prov, log = run("courant", "time.step=1e-3", "time.courant_max=0.05", expect_rc=0)
+    if not re.search(r"# warning: t=\S+ s: Courant number \S+ > 5\.0+e-02", log):
+        failures.append("courant: no Courant warning in log.txt")
+
+    out = os.path.join(work, "sigint")
+    proc = subprocess.Popen([exe, "run", case, "--out", out, "--threads", "1"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    series = os.path.join(out, "series", "front.csv")
+    while (not os.path.exists(series) or os.path.getsize(series) < 200) and time.time() < deadline:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=120)
+    with open(os.path.join(out, "provenance.json")) as f:
+        prov = json.load(f)
+    print(f"sigint: exit {proc.returncode}, status {prov['status']}: {prov['reason']}")
+    if proc.returncode != 130 or prov["status"] != "interrupted":
+        failures.append("sigint: expected exit 130 and status interrupted")
+    if not os.path.exists(os.path.join(out, "checkpoint", "state.bin")):
+        failures.append("sigint: no checkpoint written at the signal")
+
+    for f in failures:
+        print("FAIL", f)
+    print("PASS" if not failures else "FAIL")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

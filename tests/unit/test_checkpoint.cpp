@@ -1,0 +1,181 @@
+// Checkpoint files: exact round trip, fallback to the previous one when the newest is damaged,
+// refusal of another case; the resource estimate against the particles actually built.
+#include <unistd.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "case_loader.hpp"
+#include "checkpoint.hpp"
+#include "geometry.hpp"
+#include "run.hpp"
+#include "test_helpers.hpp"
+
+namespace greenmps {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path freshDir(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("greenmps_ckpt_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+RunState sampleState() {
+  RunState s;
+  s.time = 0.1234567890123;
+  s.solver_time = 0.1234567890121;
+  s.steps = 1234;
+  s.next_sample = 124;
+  s.next_snapshot = 7;
+  s.next_checkpoint = 2;
+  s.snapshot_index = 7;
+  s.samples = 124;
+  s.removed_total = 3;
+  s.ppe_failures = 2;
+  s.iteration_sum = 45678.0;
+  s.last_speed = 1.25;
+  s.domain_lo = {-0.5, -0.25};
+  s.domain_hi = {1.5, 0.75};
+  s.initial_total = 100;
+  s.initial_fluid = 60;
+  return s;
+}
+
+template <class T>
+bool sameBytes(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() &&
+         std::memcmp(static_cast<const void*>(a.data()), static_cast<const void*>(b.data()),
+                     a.size() * sizeof(T)) == 0;
+}
+
+TEST(Checkpoint, RoundTripIsExact) {
+  const fs::path dir = freshDir("roundtrip");
+  const CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.01);
+  Particles<2> p = buildParticles(c);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p.velocity[i] = Vec<2>(1.0 / 3.0 + static_cast<double>(i), -1e-300);
+    p.pressure[i] = std::sqrt(static_cast<double>(i));
+    p.pnd[i] = 6.5 + 1e-16 * static_cast<double>(i);
+    p.surface[i] = static_cast<std::uint8_t>(i % 2);
+  }
+  writeCheckpoint(dir, c, sampleState(), p);
+  const Checkpoint k = readCheckpoint(dir);
+  EXPECT_EQ(k.file, dir / "state.bin");
+  EXPECT_EQ(k.case_name, "test");
+  EXPECT_EQ(k.state.time, 0.1234567890123);
+  EXPECT_EQ(k.state.solver_time, 0.1234567890121);
+  EXPECT_EQ(k.state.steps, 1234);
+  EXPECT_EQ(k.state.samples, 124);
+  EXPECT_EQ(k.state.snapshot_index, 7);
+  EXPECT_EQ(k.state.ppe_failures, 2);
+  EXPECT_EQ(k.state.domain_hi[1], 0.75);
+  EXPECT_EQ(k.state.initial_fluid, 60);
+  EXPECT_EQ(k.particles.size(), p.size());
+  EXPECT_EQ(k.particles.owned, p.owned);
+  EXPECT_TRUE(sameBytes(k.particles.position, p.position));
+  EXPECT_TRUE(sameBytes(k.particles.velocity, p.velocity));
+  EXPECT_TRUE(sameBytes(k.particles.pressure, p.pressure));
+  EXPECT_TRUE(sameBytes(k.particles.pnd, p.pnd));
+  EXPECT_TRUE(sameBytes(k.particles.kind, p.kind));
+  EXPECT_TRUE(sameBytes(k.particles.surface, p.surface));
+  EXPECT_TRUE(sameBytes(k.particles.id, p.id));
+  EXPECT_TRUE(sameBytes(k.particles.body, p.body));
+  EXPECT_TRUE(sameBytes(k.particles.area, p.area));
+  EXPECT_NO_THROW(checkSameCase(k, c));
+  fs::remove_all(dir);
+}
+
+TEST(Checkpoint, DamagedNewestFallsBackToPrevious) {
+  const fs::path dir = freshDir("fallback");
+  const CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.02);
+  const Particles<2> p = buildParticles(c);
+  RunState first = sampleState();
+  first.steps = 1;
+  writeCheckpoint(dir, c, first, p);
+  RunState second = sampleState();
+  second.steps = 2;
+  writeCheckpoint(dir, c, second, p);
+  EXPECT_EQ(readCheckpoint(dir).state.steps, 2);
+  // A stray temporary (a kill during a write) is ignored.
+  std::ofstream(dir / "state.bin.tmp") << "half a checkpoint";
+  EXPECT_EQ(readCheckpoint(dir).state.steps, 2);
+  // One flipped byte in the newest: the checksum catches it and the previous one is used.
+  {
+    std::fstream f(dir / "state.bin", std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(200);
+    f.put('\x5a');
+  }
+  const Checkpoint k = readCheckpoint(dir);
+  EXPECT_EQ(k.state.steps, 1);
+  EXPECT_EQ(k.file, dir / "previous.bin");
+  // Both damaged (truncated): a clear error, not a crash.
+  fs::resize_file(dir / "previous.bin", 100);
+  try {
+    readCheckpoint(dir);
+    FAIL() << "expected CheckpointError";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("no usable checkpoint"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("checksum"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+  EXPECT_THROW(readCheckpoint(dir), CheckpointError);
+}
+
+TEST(Checkpoint, RefusesAnotherCaseNamingTheLine) {
+  const fs::path dir = freshDir("othercase");
+  CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.02);
+  writeCheckpoint(dir, c, sampleState(), buildParticles(c));
+  const Checkpoint k = readCheckpoint(dir);
+  // The checkpoint intervals change when checkpoints are written, not the results.
+  c.time.checkpoint_interval = 0.5;
+  c.time.checkpoint_wall_interval = 1.0;
+  EXPECT_NO_THROW(checkSameCase(k, c));
+  c.time.end = 2.0;
+  try {
+    checkSameCase(k, c);
+    FAIL() << "expected CheckpointError";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("\"end = 2.0\""), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
+TEST(ResourceEstimate, IsCloseToTheParticlesBuilt) {
+  for (const double l0 : {0.01, 0.004}) {
+    const CaseConfig c = test::tankCase(0.5, 0.2, 0.3, l0);
+    const ResourceEstimate e = estimateResources(c);
+    const double built = static_cast<double>(buildParticles(c).size());
+    EXPECT_GT(e.particles, 0.9 * built) << "l0 = " << l0;
+    EXPECT_LT(e.particles, 1.5 * built) << "l0 = " << l0;
+    EXPECT_EQ(e.steps, 10.0);
+  }
+}
+
+TEST(ResourceEstimate, RefusesAbsurdResolutionBeforeBuilding) {
+  CaseConfig c = test::tankCase(0.5, 0.2, 0.3, 1e-7);
+  c.fluids[0].line = 12;
+  const ResourceEstimate e = estimateResources(c);
+  EXPECT_GT(e.particles, 1e12);
+  try {
+    refuseOverMemory(c, e, 8e9, "--max-memory");
+    FAIL() << "expected CaseError";
+  } catch (const CaseError& err) {
+    EXPECT_EQ(err.line(), 12);
+    EXPECT_NE(err.message().find("--force"), std::string::npos) << err.what();
+  }
+  EXPECT_NO_THROW(refuseOverMemory(test::tankCase(0.5, 0.2, 0.3, 0.01),
+                                   estimateResources(test::tankCase(0.5, 0.2, 0.3, 0.01)), 8e9,
+                                   "--max-memory"));
+}
+
+}  // namespace
+}  // namespace greenmps

@@ -1,0 +1,61 @@
+#!/usr/bin/python3
+"""Runs `greenmps bench` for several resolutions and thread counts and prints the Markdown
+table of docs/performance.md.
+
+Usage: bench_table.py GREENMPS [--resolutions 16,32,64] [--threads 1,2] [--steps 100]
+                      [--set KEY=VALUE ...] [--json-dir DIR]
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+# The paper's code (SPEC §5): hours on 20 cores for 2.0 s of C4.
+PAPER_HOURS = {16: 0.02, 32: 0.05, 64: 0.50, 128: 6.25, 256: 42.0}
+PAPER_PARTICLES = {16: 3449, 32: 12259, 64: 45873, 128: 177461, 256: 697489}
+PAPER_DT = {16: 2e-4, 32: 2e-4, 64: 1e-4, 128: 5e-5, 256: 2e-5}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("greenmps")
+    ap.add_argument("--resolutions", default="16,32,64")
+    ap.add_argument("--threads", default="1,2")
+    ap.add_argument("--steps", type=int, default=100)
+    ap.add_argument("--set", action="append", default=[])
+    ap.add_argument("--json-dir", default=".")
+    a = ap.parse_args()
+    rows = []
+    for res in [int(r) for r in a.resolutions.split(",")]:
+        result = {}
+        for th in [int(t) for t in a.threads.split(",")]:
+            path = os.path.join(a.json_dir, f"bench-{res}-{th}.json")
+            cmd = [a.greenmps, "bench", "--resolution", str(res), "--threads", str(th),
+                   "--steps", str(a.steps), "--json", path]
+            for s in a.set:
+                cmd += ["--set", s]
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+            with open(path) as f:
+                result[th] = json.load(f)
+        rows.append((res, result))
+    print("| h1/l0 | particles | Δt [ms] | s/step (1 thr) | particle-steps/s, 1 thread | "
+          "2 threads | speed-up | CG its mean/max | roofline | bytes/particle | "
+          "2.0 s of C4, 2 threads | paper, 20 cores |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for res, r in rows:
+        one, two = r.get(1), r.get(2, r.get(1))
+        steps_2s = 2.0 / PAPER_DT.get(res, one["dt"])
+        hours = steps_2s * two["particles"] / two["throughput_particle_steps_per_second"] / 3600
+        print(f"| {res} | {one['particles']} | {1e3 * one['dt']:.2f} | "
+              f"{one['seconds_per_step']:.4f} | {one['throughput_particle_steps_per_second']:.3g} | "
+              f"{two['throughput_particle_steps_per_second']:.3g} | "
+              f"{two['throughput_particle_steps_per_second'] / one['throughput_particle_steps_per_second']:.2f} | "
+              f"{two['cg_iterations_mean']:.1f} / {two['cg_iterations_max']} | "
+              f"{two['roofline_ratio']:.2f} | {two['bytes_per_particle']:.0f} | "
+              f"{hours:.3f} h | {PAPER_HOURS.get(res, float('nan'))} h |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
