@@ -113,3 +113,18 @@ add_test(NAME guards_dam_break
          COMMAND ${SYSTEM_PYTHON} -B ${REL_SCRIPTS}/guards.py $<TARGET_FILE:greenmps>
                  ${CMAKE_SOURCE_DIR}/cases/dam-break.toml ${REL}/guards)
 set_tests_properties(guards_dam_break PROPERTIES LABELS reliability TIMEOUT 300)
+
+# Green water, C1 and C4 without protection at the shipped resolution (h1/l0 = 32), 2.0 s:
+# both ship water onto the deck, C4's deck load is several times C1's (paper: ~10x), the
+# embarked volume starts at zero and is never negative.
+foreach(event c1 c4)
+  add_test(NAME run_${event}_none
+           COMMAND greenmps run ${CMAKE_SOURCE_DIR}/cases/green-water/${event}-none.toml
+                   --out ${VAL}/${event}-none --threads 2 --set time.snapshot_interval=0.1)
+  set_tests_properties(run_${event}_none PROPERTIES FIXTURES_SETUP green_water LABELS validation
+                       TIMEOUT 1500 PROCESSORS 2)
+endforeach()
+add_test(NAME validate_green_water
+         COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/green_water.py ${VAL}/c1-none ${VAL}/c4-none
+                 --table ${VAL}/green-water.md --plot ${VAL}/green-water.png)
+set_tests_properties(validate_green_water PROPERTIES FIXTURES_REQUIRED green_water LABELS validation)
