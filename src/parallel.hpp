@@ -17,26 +17,6 @@ void parallelFor(std::size_t n, F&& f) {
   for (long i = 0; i < count; ++i) f(static_cast<std::size_t>(i));
 }
 
-/// Σ_{i<n} f(i), summed in fixed blocks and then over blocks in order, so the rounding
-/// does not depend on how many threads ran.
-template <class F>
-double deterministicSum(std::size_t n, F&& f) {
-  constexpr std::size_t kBlock = 2048;
-  const std::size_t blocks = (n + kBlock - 1) / kBlock;
-  thread_local std::vector<double> partial;
-  partial.assign(blocks, 0.0);
-  double* out = partial.data();
-  parallelFor(blocks, [&](std::size_t b) {
-    const std::size_t end = (b + 1) * kBlock < n ? (b + 1) * kBlock : n;
-    double s = 0.0;
-    for (std::size_t i = b * kBlock; i < end; ++i) s += f(i);
-    out[b] = s;
-  });
-  double total = 0.0;
-  for (std::size_t b = 0; b < blocks; ++b) total += partial[b];
-  return total;
-}
-
 /// Calls f(begin, end) -> std::array<double, K> for fixed blocks [begin, end) of [0, n) in
 /// parallel; f returns the block's partial sums (kept in registers: writing them into the
 /// shared array row by row would false-share cache lines between threads). Returns the K
@@ -57,6 +37,17 @@ std::array<double, K> blockedSums(std::size_t n, F&& f) {
   for (std::size_t b = 0; b < blocks; ++b)
     for (int k = 0; k < K; ++k) total[k] += partial[b][k];
   return total;
+}
+
+/// Σ_{i<n} f(i), summed in fixed blocks and then over blocks in order, so the rounding
+/// does not depend on how many threads ran.
+template <class F>
+double deterministicSum(std::size_t n, F&& f) {
+  return blockedSums<1>(n, [&](std::size_t lo, std::size_t hi) {
+    double s = 0.0;
+    for (std::size_t i = lo; i < hi; ++i) s += f(i);
+    return std::array<double, 1>{s};
+  })[0];
 }
 
 /// max_{i<n} f(i) (exact, hence thread-count independent); `init` for n = 0.
