@@ -17,6 +17,7 @@
 #include "output.hpp"
 #include "parallel.hpp"
 #include "run.hpp"
+#include "study.hpp"
 #include "version.hpp"
 
 namespace {
@@ -202,12 +203,59 @@ int main(int argc, char** argv) {
   bench->add_option("--json", bench_options.json_path, "where to write the results");
   bench->add_option("--set", bench_options.overrides, "override a case key: KEY=VALUE");
 
+  std::string study_path, emit_slurm;
+  greenmps::StudyOptions study_options;
+  CLI::App* study = app.add_subcommand(
+      "study",
+      "run a parameter matrix (skipping complete members, resuming interrupted ones), "
+      "then report");
+  study->add_option("study", study_path, "study file (TOML)")->required();
+  study->add_option("--jobs", study_options.jobs, "members run at once (default 1)")
+      ->check(CLI::Range(1, 256));
+  study
+      ->add_option("--threads", study_options.threads,
+                   "threads in all, shared by the jobs (default: all cores)")
+      ->check(CLI::Range(1, 1024));
+  study->add_option("--only", study_options.only, "run only members matching this glob");
+  study
+      ->add_option("--member-index", study_options.member_index,
+                   "run only the I-th selected member (Slurm array task)")
+      ->check(CLI::Range(0, 100000));
+  study->add_flag("--list", study_options.list, "list the members and their states; run nothing");
+  bool no_report = false;
+  study->add_flag("--no-report", no_report, "do not write the report at the end");
+  study->add_option("--report-out", study_options.report_out,
+                    "report folder (default <study folder>/report)");
+  study->add_option("--emit-slurm", emit_slurm,
+                    "write a Slurm job array for the study into this folder; run nothing");
+
+  std::vector<std::string> report_dirs;
+  std::string report_out;
+  CLI::App* report = app.add_subcommand("report", "derived quantities, tables and plots");
+  report->add_option("dirs", report_dirs, "run folders or study folders")->required();
+  report->add_option("--out", report_out,
+                     "report folder (default <study folder>/report, or ./report)");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (run->parsed())
       return runVerb(case_path, overrides, out, threads, joinArgs(argc, argv), resume, guard);
     if (check->parsed()) return checkVerb(case_path, overrides, out, guard);
     if (bench->parsed()) return greenmps::runBench(bench_options);
+    if (study->parsed()) {
+      const greenmps::Study s = greenmps::loadStudy(study_path);
+      if (!emit_slurm.empty()) {
+        const int t = study_options.threads > 0 ? study_options.threads : 2;
+        for (const auto& f :
+             greenmps::emitSlurm(s, emit_slurm, study_path, "", t, study_options.only)) {
+          std::printf("wrote %s\n", f.string().c_str());
+        }
+        return 0;
+      }
+      study_options.report = !no_report;
+      return greenmps::runStudy(s, study_options);
+    }
+    if (report->parsed()) return greenmps::runReport(report_dirs, report_out);
   } catch (const greenmps::CaseError& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return 2;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -118,6 +119,37 @@ struct OutputConfig {
   bool log_every_step = true;
 };
 
+/// [green_water] (SPEC §3): see green_water.hpp for what it expands into.
+struct GreenWaterProtection {
+  std::string type = "none";    // "none" | "solid" | "grating"
+  std::string orientation;      // "vertical" | "horizontal" (required unless type = none)
+  double length = 0.0;          // lb [m]
+  double thickness = 0.006;     // tb [m]
+  double slat_angle = 45.0;     // [deg], counter-clockwise from the plate's axis
+  double slat_pitch = 0.0;      // normal distance between slat centre lines [m] (default tb)
+  double slat_thickness = 0.0;  // [m] (default tb/3)
+  std::string file;             // where [green_water.protection] is, for the refusal
+  int line = 0;
+};
+
+struct GreenWaterConfig {
+  double h0 = 0.0;  // reservoir column [m], required
+  double h1 = 0.120;
+  double tank_length = 1.0;
+  double tank_height = 0.45;
+  double reservoir_length = 0.30;
+  double structure_x = 0.80;  // bow
+  double deck_height = 0.150;
+  double b0 = 0.18;
+  double a0_height = 0.15;
+  double a0_thickness = 0.02;
+  double wp0_x = 0.70;
+  double c0_height = 0.01;
+  double resolution = 0.0;  // h1 / l0; 0 = not given (particles.spacing then required)
+  GreenWaterProtection protection;
+  int line = 0;  // line of [green_water]
+};
+
 struct CaseConfig {
   std::string source_file;  // path the case was read from
   std::string name;         // [case] name, also the default run folder name
@@ -131,6 +163,9 @@ struct CaseConfig {
   std::vector<FluidRegion> fluids;
   std::vector<Body> bodies;
   std::vector<ProbeConfig> probes;
+  // The [green_water] table the fluids, bodies and probes were expanded from (recorded in
+  // provenance.json for the report); absent for a generic case.
+  std::optional<GreenWaterConfig> green_water;
 };
 
 }  // namespace greenmps

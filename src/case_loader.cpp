@@ -466,6 +466,7 @@ CaseConfig buildCase(const toml::table& root, const Origins& origins) {
 
   const auto fluids = top.tableArray("fluid");
   GreenWaterParts generated;
+  c.green_water = green_water;
   if (green_water) generated = expandGreenWater(*green_water, c.particles.spacing);
   if (fluids.empty() && generated.fluids.empty()) {
     top.fail("fluid", "the case has no [[fluid]]: at least one fluid region is required");
@@ -505,13 +506,7 @@ CaseConfig loadCaseFromString(std::string_view text, const std::string& source_n
         source_name, 0,
         "case file is too large (" + std::to_string(text.size()) + " bytes; the limit is 16 MiB)");
   }
-  toml::table root;
-  try {
-    root = toml::parse(text, std::string_view(source_name));
-  } catch (const toml::parse_error& e) {
-    throw CaseError(source_name, static_cast<int>(e.source().begin.line),
-                    "TOML syntax error: " + std::string(e.description()));
-  }
+  toml::table root = toml_reader::parseDocument(text, source_name);
   Origins origins(source_name);
   for (const auto& o : overrides) toml_reader::applyOverride(root, o, origins);
   return buildCase(root, origins);

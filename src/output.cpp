@@ -17,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "case_config.hpp"
 #include "version.hpp"
 
 namespace greenmps {
@@ -355,6 +356,34 @@ void writeProvenance(const std::filesystem::path& path, const Provenance& p) {
   j["simulated_time"] = p.simulated_time;
   j["particle_steps_per_second"] = p.particle_steps_per_second;
   j["mean_ppe_iterations"] = p.mean_ppe_iterations;
+  if (const GreenWaterConfig* g = p.green_water) {
+    const GreenWaterProtection& q = g->protection;
+    nlohmann::ordered_json protection = {{"type", q.type}};
+    if (q.type != "none") {
+      protection["orientation"] = q.orientation;
+      protection["length"] = q.length;
+      protection["thickness"] = q.thickness;
+      if (q.type == "grating") {
+        protection["slat_angle"] = q.slat_angle;
+        protection["slat_pitch"] = q.slat_pitch;
+        protection["slat_thickness"] = q.slat_thickness;
+      }
+    }
+    j["green_water"] = {{"h0", g->h0},
+                        {"h1", g->h1},
+                        {"resolution", g->resolution},
+                        {"tank_length", g->tank_length},
+                        {"tank_height", g->tank_height},
+                        {"reservoir_length", g->reservoir_length},
+                        {"structure_x", g->structure_x},
+                        {"deck_height", g->deck_height},
+                        {"b0", g->b0},
+                        {"a0_height", g->a0_height},
+                        {"a0_thickness", g->a0_thickness},
+                        {"wp0_x", g->wp0_x},
+                        {"c0_height", g->c0_height},
+                        {"protection", protection}};
+  }
   // Invalid UTF-8 (a host name, a command line) is replaced rather than aborting the run.
   const std::string text = j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace);
   writeAtomically(path, [&](std::ostream& out) { out << text << '\n'; });

@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "case_config.hpp"
 #include "particles.hpp"
 
 namespace greenmps {
@@ -73,6 +74,7 @@ struct Provenance {
   double simulated_time = 0.0;
   double particle_steps_per_second = 0.0;
   double mean_ppe_iterations = 0.0;
+  const GreenWaterConfig* green_water = nullptr;  // written as "green_water" when set
 };
 
 /// Writes provenance.json atomically: version, git commit, compiler and build type are added

@@ -274,6 +274,7 @@ RunSummary runCase(const CaseConfig& config, const RunOptions& options) {
   prov.status = "running";
   prov.case_file = config.source_file;
   prov.case_name = config.name;
+  prov.green_water = config.green_water ? &*config.green_water : nullptr;
   prov.command_line = options.command_line;
   prov.threads = threadCount();
   prov.host = hostName();

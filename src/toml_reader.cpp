@@ -108,6 +108,15 @@ Range in(double lo, double hi, std::string_view brackets) {
   return Range{lo, hi, brackets.at(0) == '(', brackets.at(1) == ')', {}, {}};
 }
 
+toml::table parseDocument(std::string_view text, const std::string& source_name) {
+  try {
+    return toml::parse(text, std::string_view(source_name));
+  } catch (const toml::parse_error& e) {
+    throw CaseError(source_name, static_cast<int>(e.source().begin.line),
+                    "TOML syntax error: " + std::string(e.description()));
+  }
+}
+
 std::string formatNumber(double v) {
   char buf[64];
   const auto res = std::to_chars(buf, buf + sizeof buf, v);

@@ -63,6 +63,9 @@ std::string typeName(const toml::node& node);
 /// Optimal-string-alignment edit distance (insertions, deletions, substitutions, swaps).
 int editDistance(std::string_view a, std::string_view b);
 
+/// Parses a TOML document; a syntax error throws CaseError at its line.
+toml::table parseDocument(std::string_view text, const std::string& source_name);
+
 /// Conversions of single nodes; `path` names the node in messages ("physics.gravity").
 double toNumber(const toml::node& node, const std::string& path, const Origins& origins);
 Point2 toPoint(const toml::node& node, const std::string& path, const Origins& origins);

@@ -128,3 +128,23 @@ add_test(NAME validate_green_water
          COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/green_water.py ${VAL}/c1-none ${VAL}/c4-none
                  --table ${VAL}/green-water.md --plot ${VAL}/green-water.png)
 set_tests_properties(validate_green_water PROPERTIES FIXTURES_REQUIRED green_water LABELS validation)
+
+# --- Study and report (SPEC §7 study/report; docs/guide.md) -------------------------------
+# The report's arithmetic against hand-computed series.
+add_test(NAME report_metrics
+         COMMAND ${SYSTEM_PYTHON} -B ${CMAKE_CURRENT_SOURCE_DIR}/python/test_report.py)
+set_tests_properties(report_metrics PROPERTIES LABELS unit)
+# A tiny two-member study: list, run (2 jobs), skip, changed refused, kill -9 + resume
+# byte-identical, Slurm scripts run as Slurm runs them, bad study files.
+add_test(NAME study_end_to_end
+         COMMAND ${SYSTEM_PYTHON} -B ${CMAKE_CURRENT_SOURCE_DIR}/study/test_study.py
+                 $<TARGET_FILE:greenmps> ${CMAKE_CURRENT_BINARY_DIR}/study)
+set_tests_properties(study_end_to_end PROPERTIES LABELS validation TIMEOUT 600 PROCESSORS 2)
+# The shipped studies expand and every member validates (--list runs nothing).
+foreach(study paper convergence)
+  add_test(NAME check_study_${study}
+           COMMAND greenmps study ${CMAKE_SOURCE_DIR}/studies/${study}.toml --list)
+  set_tests_properties(check_study_${study} PROPERTIES LABELS validation)
+endforeach()
+set_tests_properties(check_study_paper PROPERTIES PASS_REGULAR_EXPRESSION "study paper: 18 members")
+set_tests_properties(check_study_convergence PROPERTIES PASS_REGULAR_EXPRESSION "study convergence: 5 members")

@@ -1,0 +1,134 @@
+#!/usr/bin/python3
+"""The report's arithmetic (tools/report_metrics.py) against hand-computed series.
+
+Each expected value below is worked out by hand from the series' definition, with the
+tolerance beside it: trapezoidal integrals of piecewise-linear series are exact (1e-12), and
+integrals of a step sampled every 1 ms carry at most half a sample of the step (stated).
+"""
+import os
+import sys
+import unittest
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
+import report_metrics as rm  # noqa: E402
+import report  # noqa: E402
+
+DT = 1e-3
+
+
+def times(end):
+    return [k * DT for k in range(int(round(end / DT)) + 1)]
+
+
+class Trapezoid(unittest.TestCase):
+    def test_linear_ramp_whole_and_window(self):
+        t = times(1.0)
+        y = [2.0 * x for x in t]
+        # ∫_0^1 2t dt = 1; ∫_0.25^0.75 2t dt = 0.75² − 0.25² = 0.5; trapezoids are exact on lines.
+        self.assertAlmostEqual(rm.trapezoid(t, y), 1.0, delta=1e-12)
+        self.assertAlmostEqual(rm.trapezoid(t, y, 0.25, 0.75), 0.5, delta=1e-12)
+        # A window between samples interpolates: ∫_0.1005^0.2 2t dt = 0.04 − 0.1005².
+        self.assertAlmostEqual(rm.trapezoid(t, y, 0.1005, 0.2), 0.04 - 0.1005 ** 2, delta=1e-12)
+        # Windows outside the series are clipped.
+        self.assertAlmostEqual(rm.trapezoid(t, y, -1.0, 5.0), 1.0, delta=1e-12)
+        self.assertEqual(rm.trapezoid(t, y, 0.7, 0.3), 0.0)
+
+    def test_length_mismatch_is_an_error(self):
+        with self.assertRaises(ValueError):
+            rm.trapezoid([0.0, 1.0], [1.0])
+
+
+class PressureImpulse(unittest.TestCase):
+    def test_spike_gap_and_plateau_form_one_peak(self):
+        # A 20 ms spike of 10 kPa at 0.50 s, 10 ms dry, then 1 kPa from 0.53 s to 1.50 s, dry
+        # after: the first wet period (the paper's first peak) ends at 1.50 s. By hand:
+        # spike 10000 × 0.020 = 200, plateau 1000 × 0.97 = 970: I_p = 1170 N s/m²; each of the
+        # four edges of the steps adds at most half a sample (0.5 ms × 10 kPa = 5): ± 12.
+        t = times(2.0)
+        p = [10000.0 if 0.5 <= x < 0.52 else 1000.0 if 0.53 <= x < 1.5 else 0.0 for x in t]
+        ip, tp = rm.pressure_impulse(t, p)
+        self.assertAlmostEqual(ip, 1170.0, delta=12.0)
+        # t_p: the smoothed (50 ms) pressure falls below 2 % of its maximum within half a window.
+        self.assertGreaterEqual(tp, 1.5 - rm.SMOOTH_WINDOW / 2)
+        self.assertLessEqual(tp, 1.5 + rm.SMOOTH_WINDOW / 2)
+
+    def test_second_wet_period_is_not_integrated(self):
+        # Two 1 kPa plateaus 0.2–0.4 s and 1.0–1.2 s separated by 0.6 s of dry wall: I_p is the
+        # first one only, 1000 × 0.2 = 200 N s/m² (± one sample of the edges, 1).
+        t = times(2.0)
+        p = [1000.0 if (0.2 <= x < 0.4 or 1.0 <= x < 1.2) else 0.0 for x in t]
+        ip, tp = rm.pressure_impulse(t, p)
+        self.assertAlmostEqual(ip, 200.0, delta=1.0)
+        self.assertLess(tp, 1.0)
+
+    def test_dry_point_gives_zero(self):
+        t = times(1.0)
+        self.assertEqual(rm.pressure_impulse(t, [0.0] * len(t)), (0.0, None))
+
+
+class Volume(unittest.TestCase):
+    def test_ramp_then_constant(self):
+        # V = 0 until s = 0.5003 s, rises as 0.02 (t − s) to 0.01 m² at tc = s + 0.5, constant
+        # after. Onset: V first above 1 % of its maximum (1e-4 m², reached at 0.5053 s), i.e.
+        # the sample 0.506 s. By hand: ∫_{t0}^{tc} V dt = 0.01 [(tc − s)² − (t0 − s)²], plus
+        # 0.01 (1.3 − tc); the trapezoid misses only the kink at tc, off the samples:
+        # ≤ 0.02 × dt² / 8 = 2.5e-9 m² s, hence the 1e-8 tolerance on the mean.
+        s, tc = 0.5003, 1.0003
+        t = times(2.0)
+        v = [0.0 if x <= s else min(0.01, 0.02 * (x - s)) for x in t]
+        vm, t0 = rm.mean_embarked_volume(t, v, 1.3)
+        self.assertAlmostEqual(t0, 0.506, delta=1e-9)
+        expected = (0.01 * ((tc - s) ** 2 - (t0 - s) ** 2) + 0.01 * (1.3 - tc)) / (1.3 - t0)
+        self.assertAlmostEqual(vm, expected, delta=1e-8)
+
+    def test_nothing_ships(self):
+        t = times(1.0)
+        self.assertEqual(rm.mean_embarked_volume(t, [0.0] * len(t), 0.8), (0.0, None))
+
+
+class ForceAndReduction(unittest.TestCase):
+    def test_force_impulse_to_t_f(self):
+        # F = 100 N/m from 0.6 s on: ∫_0^{1.3} = 100 × 0.7 = 70 N s/m (± half a sample, 0.05).
+        t = times(2.0)
+        f = [100.0 if x >= 0.6 else 0.0 for x in t]
+        self.assertAlmostEqual(rm.force_impulse(t, f, 1.3), 70.0, delta=0.05)
+
+    def test_reduction_keeps_the_sign(self):
+        self.assertAlmostEqual(rm.reduction(10.0, 2.0), 80.0)
+        self.assertAlmostEqual(rm.reduction(10.0, 0.0), 100.0)
+        self.assertAlmostEqual(rm.reduction(10.0, 12.0), -20.0)  # the protection made it worse
+        self.assertAlmostEqual(rm.reduction(-10.0, -5.0), 50.0)  # magnitudes: a smaller load
+        self.assertIsNone(rm.reduction(0.0, 1.0))
+
+    def test_events_and_t_f(self):
+        self.assertEqual(rm.event_of(0.171), "C1")
+        self.assertEqual(rm.event_of(0.3), "C4")
+        self.assertEqual(rm.event_of(0.25), "h0=0.25")
+        self.assertEqual(rm.T_F, {"C1": 1.3, "C4": 1.7})  # paper §6.3
+
+
+class Verdicts(unittest.TestCase):
+    class FakeRun:
+        resolution = 256
+        under_resolved = False
+
+    def test_reproduced_direction_and_not(self):
+        r = self.FakeRun()
+        self.assertEqual(report.verdict_reduction(90.0, 98.0, r)[0], "reproduced")
+        self.assertTrue(report.verdict_reduction(50.0, 98.0, r)[0].startswith("direction"))
+        self.assertTrue(report.verdict_reduction(-20.0, 30.0, r)[0].startswith("not reproduced"))
+        self.assertTrue(report.verdict_reduction(None, 30.0, None)[0].startswith("not comparable"))
+
+    def test_overrides_like_set(self):
+        doc = {"green_water": {"h0": 0.3, "resolution": 32}}
+        out = report.apply_overrides(doc, ["green_water.h0=0.171",
+                                           "green_water.protection.type='solid'",
+                                           "case.name=\"x\""])
+        self.assertEqual(out["green_water"]["h0"], 0.171)
+        self.assertEqual(out["green_water"]["protection"]["type"], "solid")
+        self.assertEqual(out["case"]["name"], "x")
+        self.assertEqual(doc["green_water"]["h0"], 0.3)  # the base is not modified
+
+
+if __name__ == "__main__":
+    unittest.main()

@@ -1,0 +1,223 @@
+#!/usr/bin/python3
+"""`greenmps study` and `greenmps report` end to end on a tiny two-member study.
+
+  test_study.py GREENMPS WORKDIR
+
+Checks, in WORKDIR (emptied first):
+  list       --list names both members "to run" and runs nothing;
+  run        --jobs 2 runs both members to "completed" and writes the report (report.md,
+             derived.csv with both runs, the figures) and study.json;
+  skip       a second study call skips both (their series files are not rewritten);
+  changed    a study whose members' case changed is refused (exit 2) before anything runs,
+             the old run folders untouched;
+  resume     a study killed with SIGKILL (study and member) in the middle of a member resumes
+             it from its checkpoint, and the resumed series are byte-identical to an
+             uninterrupted study's;
+  slurm      --emit-slurm writes an array with one task per member; each task script run as
+             Slurm would (SLURM_ARRAY_TASK_ID set) completes its member, the report script
+             writes the report, and submit.sh chains the report after the array (a stand-in
+             sbatch records the calls; tests/study/slurm_cluster.py runs them on real Slurm);
+  bad        every tests/study/bad/*.toml is refused with exit 2 and FILE:LINE: message
+             containing the text of its first-line "# expect: ..." comment.
+"""
+import filecmp
+import glob
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+TINY = os.path.join(HERE, "tiny.toml")
+TIMEOUT = 300
+failures = []
+
+
+def check(ok, what, detail=""):
+    print(("ok    " if ok else "FAIL  ") + what + ("" if ok or not detail else f"\n      {detail}"))
+    if not ok:
+        failures.append(what)
+
+
+def run(cmd, cwd, env=None):
+    return subprocess.run(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                          text=True, timeout=TIMEOUT, env=env)
+
+
+def status(folder):
+    try:
+        with open(os.path.join(folder, "provenance.json")) as f:
+            return json.load(f)["status"]
+    except (OSError, ValueError, KeyError):
+        return None
+
+
+def study_copy(path, name, output, sets, members_h0=("0.171", "0.3")):
+    """A study file like tiny.toml with its own name, output folder and common overrides."""
+    base = os.path.join(os.path.dirname(TINY), "..", "..", "cases", "green-water", "c4-none.toml")
+    set_list = ", ".join(f'"{s}"' for s in sets)
+    with open(path, "w") as f:
+        f.write(f"""[study]
+name = "{name}"
+base = "{os.path.abspath(base)}"
+output = "{output}"
+set = [{set_list}]
+
+[[matrix]]
+[[matrix.axis]]
+key = "green_water.h0"
+values = [{", ".join(members_h0)}]
+labels = [{", ".join('"c%d-none"' % (1 if h == "0.171" else 4) for h in members_h0)}]
+""")
+    return path
+
+
+def main():
+    if len(sys.argv) != 3:
+        print(__doc__)
+        return 2
+    exe, work = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+    out = os.path.join(work, "runs", "tiny")
+
+    # list
+    r = run([exe, "study", TINY, "--list"], work)
+    check(r.returncode == 0 and r.stdout.count("to run") == 2 and not os.path.exists(out),
+          "list: both members to run, nothing run")
+
+    # run (two jobs of one thread each)
+    r = run([exe, "study", TINY, "--jobs", "2", "--threads", "2"], work)
+    check(r.returncode == 0, "run: exit 0", f"exit {r.returncode}: {r.stderr[-400:]}")
+    for m in ("c1-none", "c4-none"):
+        check(status(os.path.join(out, m)) == "completed", f"run: {m} completed")
+    with open(os.path.join(out, "study.json")) as f:
+        manifest = json.load(f)
+    check([m["state"] for m in manifest["members"]] == ["complete", "complete"],
+          "run: study.json lists both members complete")
+    report = os.path.join(out, "report")
+    check(os.path.exists(os.path.join(report, "report.md")), "run: report.md written")
+    with open(os.path.join(report, "derived.csv")) as f:
+        lines = f.read().splitlines()
+    check(len(lines) == 3 and lines[1].startswith("c1-none,C1") and lines[2].startswith("c4-none,C4"),
+          "run: derived.csv holds both runs with their events")
+    for fig in ("fig3_wave_deck.png", "fig4_wall_force.png", "fig5_protection_force.png",
+                "fig6_impulses.png", "fig7_volume.png"):
+        check(os.path.getsize(os.path.join(report, fig)) > 1000, f"run: {fig} drawn")
+
+    # skip
+    series = os.path.join(out, "c4-none", "series", "wall_a0.csv")
+    before = os.stat(series).st_mtime_ns
+    r = run([exe, "study", TINY, "--no-report"], work)
+    check(r.returncode == 0 and r.stderr.count("is complete: skipped") == 2,
+          "skip: both complete members skipped")
+    check(os.stat(series).st_mtime_ns == before, "skip: series not rewritten")
+
+    # changed
+    changed = study_copy(os.path.join(work, "changed.toml"), "tiny", out,
+                         ["green_water.resolution=16", "time.end=0.04",
+                          "time.snapshot_interval=0.01"])
+    r = run([exe, "study", changed], work)
+    check(r.returncode == 2 and "hold a run of a different case" in r.stderr
+          and os.stat(series).st_mtime_ns == before,
+          "changed: refused with exit 2, run folders untouched")
+
+    # resume: SIGKILL the study and its member mid-run, rerun, compare with an uninterrupted one
+    sets = ["green_water.resolution=16", "time.end=0.6", "time.snapshot_interval=0.1",
+            "time.checkpoint_interval=0.05"]
+    killed = study_copy(os.path.join(work, "killed.toml"), "killed",
+                        os.path.join(work, "killed"), sets, ("0.3",))
+    whole = study_copy(os.path.join(work, "whole.toml"), "whole",
+                       os.path.join(work, "whole"), sets, ("0.3",))
+    proc = subprocess.Popen([exe, "study", killed, "--threads", "1", "--no-report"], cwd=work,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    member = os.path.join(work, "killed", "c4-none")
+    deadline = time.time() + TIMEOUT
+    log = os.path.join(member, "log.txt")
+    while time.time() < deadline and proc.poll() is None:
+        if os.path.exists(os.path.join(member, "checkpoint", "state.bin")):
+            with open(log) as f:
+                last = [l for l in f.read().splitlines() if l[:1].isdigit()]
+            if last and float(last[-1].split()[1]) > 0.15:
+                break
+        time.sleep(0.05)
+    alive = proc.poll() is None
+    if alive:
+        os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    check(alive and status(member) == "running", "resume: killed mid-member (status running)")
+    r = run([exe, "study", killed, "--threads", "1", "--no-report"], work)
+    check(r.returncode == 0 and "resuming c4-none" in r.stderr and status(member) == "completed",
+          f"resume: rerun resumes the member and completes (exit {r.returncode})")
+    r = run([exe, "study", whole, "--threads", "1", "--no-report"], work)
+    ref = os.path.join(work, "whole", "c4-none")
+    names = sorted(os.listdir(os.path.join(ref, "series")))
+    same = [n for n in names if filecmp.cmp(os.path.join(ref, "series", n),
+                                            os.path.join(member, "series", n), shallow=False)]
+    check(r.returncode == 0 and names and same == names,
+          f"resume: series byte-identical to the uninterrupted study ({len(same)}/{len(names)})")
+
+    # slurm: emitted scripts, run as Slurm runs them
+    sl = os.path.join(work, "slurm")
+    s_out = os.path.join(work, "slurm-study")
+    sstudy = study_copy(os.path.join(work, "slurm.toml"), "slurmtiny", s_out,
+                        ["green_water.resolution=16", "time.end=0.03",
+                         "time.snapshot_interval=0.01"])
+    r = run([exe, "study", sstudy, "--emit-slurm", sl, "--threads", "1"], work)
+    check(r.returncode == 0, "slurm: --emit-slurm exit 0")
+    with open(os.path.join(sl, "study.sbatch")) as f:
+        array = f.read()
+    check("#SBATCH --array=0-1\n" in array and "#SBATCH --cpus-per-task=1\n" in array
+          and "--member-index \"${SLURM_ARRAY_TASK_ID" in array and os.path.abspath(sstudy) in array
+          and "#SBATCH --signal=B:TERM@" in array,
+          "slurm: study.sbatch is a 2-task array running one member per task")
+    check(not os.path.exists(s_out), "slurm: emitting runs nothing")
+    for k in (0, 1):
+        env = dict(os.environ, SLURM_ARRAY_TASK_ID=str(k), SLURM_CPUS_PER_TASK="1")
+        r = run(["bash", os.path.join(sl, "study.sbatch")], work, env)
+        check(r.returncode == 0, f"slurm: array task {k} exit 0", r.stderr[-300:])
+    check(status(os.path.join(s_out, "c1-none")) == "completed"
+          and status(os.path.join(s_out, "c4-none")) == "completed", "slurm: tasks completed both members")
+    r = run(["bash", os.path.join(sl, "report.sbatch")], work)
+    check(r.returncode == 0 and os.path.exists(os.path.join(s_out, "report", "report.md")),
+          "slurm: report.sbatch writes the report")
+    env = dict(os.environ, SLURM_ARRAY_TASK_ID="5", SLURM_CPUS_PER_TASK="1")
+    r = run(["bash", os.path.join(sl, "study.sbatch")], work, env)
+    check(r.returncode == 2 and "out of range" in r.stderr, "slurm: a task index past the array is refused")
+    fake = os.path.join(work, "fakebin")
+    os.makedirs(fake)
+    calls = os.path.join(work, "sbatch-calls.txt")
+    with open(os.path.join(fake, "sbatch"), "w") as f:
+        f.write(f"#!/bin/bash\necho \"$*\" >> {calls}\n"
+                f"n=$(wc -l < {calls}); echo \"$((1000 + n));cluster\"\n")
+    os.chmod(os.path.join(fake, "sbatch"), 0o755)
+    env = dict(os.environ, PATH=fake + ":" + os.environ["PATH"])
+    r = run(["bash", os.path.join(sl, "submit.sh")], work, env)
+    with open(calls) as f:
+        sub = f.read().splitlines()
+    check(r.returncode == 0 and len(sub) == 2 and sub[0].endswith("study.sbatch")
+          and "--dependency=afterany:1001 " in sub[1] and sub[1].endswith("report.sbatch"),
+          f"slurm: submit.sh submits the array, then the report after it ({sub})")
+
+    # bad study files
+    bad = sorted(glob.glob(os.path.join(HERE, "bad", "*.toml")))
+    check(len(bad) >= 8, f"bad: {len(bad)} bad study files")
+    for path in bad:
+        with open(path) as f:
+            first = f.readline()
+        expect = first.split("# expect:", 1)[1].strip() if "# expect:" in first else None
+        r = run([exe, "study", path], work)
+        msg = r.stderr.strip().splitlines()
+        ok = (r.returncode == 2 and len(msg) == 1 and msg[0].startswith(path + ":")
+              and expect is not None and expect in msg[0])
+        check(ok, f"bad: {os.path.basename(path)} -> {msg[-1] if msg else '(nothing)'}")
+    print(f"{len(failures)} failure(s)")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,586 @@
+#!/usr/bin/python3
+"""The study report (SPEC §4–5, §7 `greenmps report`): derived quantities, tables and plots.
+
+  report.py DIR... [--out OUT]
+
+Each DIR is a run folder (provenance.json, case.toml, series/) or a study folder (study.json,
+written by `greenmps study`, listing its members). Writes into OUT (default DIR/report for one
+study folder, else ./report):
+
+  derived.csv, derived.md     per run: I_p and t_p at c0, I_F on a0 and on the protection up to
+                              t_f, V_m and t_0 in R0, peak deck force, reductions
+  findings.md                 the paper's findings (SPEC §4) beside ours, with a verdict each
+  convergence.csv/.md         I_p per resolution beside the paper's Table 3 (when the runs hold
+                              one configuration at several resolutions)
+  fig3_wave_deck.png ... fig7_volume.png, table3_convergence.png
+  report.md                   all of it, with the figures
+
+Definitions (t_p, t_0, t_f) are in tools/report_metrics.py and docs/guide.md. Runs that are not
+complete are listed and left out of the numbers. Exit 1 with a message when nothing readable
+was given. Run with Debian's /usr/bin/python3 (python3-matplotlib).
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+import tomllib
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import report_metrics as rm  # noqa: E402
+
+PROG = "report"
+CONVERGED_RESOLUTION = 128  # paper Table 3: I_p converges for h1/l0 >= 128
+
+# SPEC §5 / paper Table 3 (C4, no protection, 2.0 s simulated).
+PAPER_TABLE3 = {
+    16: {"l0_mm": 7.5, "particles": 3449, "dt_ms": 0.20, "hours20": 0.02, "Ip": 804},
+    32: {"l0_mm": 3.75, "particles": 12259, "dt_ms": 0.20, "hours20": 0.05, "Ip": 916},
+    64: {"l0_mm": 1.875, "particles": 45873, "dt_ms": 0.10, "hours20": 0.50, "Ip": 930},
+    128: {"l0_mm": 0.938, "particles": 177461, "dt_ms": 0.05, "hours20": 6.25, "Ip": 1010},
+    256: {"l0_mm": 0.469, "particles": 697489, "dt_ms": 0.02, "hours20": 42.0, "Ip": 1000},
+}
+
+# SPEC §4: the paper's reductions of the impulse on the protected wall a0 [%].
+PAPER_WALL_REDUCTION = [
+    ("C1", "solid", "vertical", 0.040, 98), ("C1", "solid", "vertical", 0.075, 100),
+    ("C1", "grating", "vertical", 0.040, 50), ("C1", "grating", "horizontal", 0.040, 44),
+    ("C1", "solid", "horizontal", 0.040, 30), ("C1", "grating", "horizontal", 0.075, 77),
+    ("C1", "solid", "horizontal", 0.075, 62),
+    ("C4", "solid", "vertical", 0.040, 40), ("C4", "solid", "vertical", 0.075, 75),
+    ("C4", "grating", "horizontal", 0.075, 11), ("C4", "grating", "vertical", 0.075, 16),
+    ("C4", "solid", "horizontal", 0.040, 30), ("C4", "solid", "horizontal", 0.075, 9),
+]
+# SPEC §4: the paper's reductions of the mean embarked volume, C1, lb = 0.075 m [%].
+PAPER_VOLUME_REDUCTION = [
+    ("C1", "solid", "vertical", 0.075, 100), ("C1", "solid", "horizontal", 0.075, 56),
+    ("C1", "grating", "horizontal", 0.075, 42), ("C1", "grating", "vertical", 0.075, 32),
+]
+REPRODUCED_PP = 15.0  # a reduction within ±15 percentage points of the paper's: "reproduced"
+RATIO_RANGE = (5.0, 20.0)  # "C4 forces ≈ 10× C1's": reproduced within a factor 2
+
+PROTECTIONS = [("solid", "vertical"), ("solid", "horizontal"), ("grating", "vertical"),
+               ("grating", "horizontal")]
+STYLE = {("none", ""): ("k", "-"), ("solid", "vertical"): ("#d62728", "-"),
+         ("solid", "horizontal"): ("#ff7f0e", "-"), ("grating", "vertical"): ("#1f77b4", "--"),
+         ("grating", "horizontal"): ("#2ca02c", "--")}
+
+
+def fail(message):
+    print(f"{PROG}: error: {message}", file=sys.stderr)
+    sys.exit(1)
+
+
+def read_series(path):
+    """{column name: list of floats} of a series CSV; {} when absent or empty."""
+    if not os.path.exists(path):
+        return {}
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    if len(rows) < 2:
+        return {}
+    header = rows[0]
+    cols = {h: [] for h in header}
+    for r in rows[1:]:
+        if len(r) != len(header):
+            break  # a row cut by a crash: keep what came before it
+        for h, v in zip(header, r):
+            cols[h].append(float(v))
+    return cols
+
+
+class Run:
+    """One run folder: its case, provenance and series, and the derived quantities."""
+
+    def __init__(self, folder, name=None, fallback_green_water=None):
+        self.folder = folder
+        self.name = name or os.path.basename(os.path.normpath(folder))
+        self.status = "not run"
+        self.case = {}
+        self.prov = {}
+        self.series = {}
+        prov_path = os.path.join(folder, "provenance.json")
+        if os.path.exists(prov_path):
+            with open(prov_path) as f:
+                self.prov = json.load(f)
+            self.status = self.prov.get("status", "unknown")
+        case_path = os.path.join(folder, "case.toml")
+        if os.path.exists(case_path):
+            with open(case_path, "rb") as f:
+                self.case = tomllib.load(f)
+        # The [green_water] parameters: provenance.json records them; a study member written
+        # by an older greenmps falls back on the study's base case with the member's overrides.
+        gw = self.prov.get("green_water") or fallback_green_water or {}
+        prot = gw.get("protection", {})
+        self.is_green_water = "h0" in gw
+        self.h0 = gw.get("h0")
+        self.event = rm.event_of(self.h0) if self.h0 is not None else "?"
+        self.protection = prot.get("type", "none")
+        self.orientation = prot.get("orientation", "") if self.protection != "none" else ""
+        self.length = prot.get("length") if self.protection != "none" else None
+        self.resolution = gw.get("resolution")
+        if self.resolution is not None:
+            self.resolution = int(round(self.resolution))
+        self.l0 = self.case.get("particles", {}).get("spacing")
+        self.dt = self.case.get("time", {}).get("step")
+        self.end = self.case.get("time", {}).get("end")
+        if self.status == "completed":
+            for probe in ("wall_a0", "protection", "deck_b0", "pressure_c0", "wave_wp0",
+                          "volume_r0"):
+                self.series[probe] = read_series(os.path.join(folder, "series", probe + ".csv"))
+        self.derive()
+
+    @property
+    def complete(self):
+        return self.status == "completed" and self.is_green_water
+
+    @property
+    def config(self):
+        return (self.event, self.protection, self.orientation, self.length)
+
+    @property
+    def label(self):
+        if self.protection == "none":
+            return "no protection"
+        return f"{self.protection} {self.orientation} {self.length:.3f} m"
+
+    @property
+    def under_resolved(self):
+        return self.resolution is not None and self.resolution < CONVERGED_RESOLUTION
+
+    def column(self, probe, name):
+        s = self.series.get(probe, {})
+        return s.get("time [s]", []), s.get(name, [])
+
+    def derive(self):
+        self.Ip = self.tp = self.IF_wall = self.IF_prot = self.Vm = self.t0 = None
+        self.deck_peak = self.t_f = None
+        if not self.complete:
+            return
+        self.t_f = rm.T_F.get(self.event, self.end)
+        t, p = self.column("pressure_c0", "p [Pa]")
+        if t:
+            self.Ip, self.tp = rm.pressure_impulse(t, p)
+        t, fx = self.column("wall_a0", "Fx [N/m]")
+        if t:
+            self.IF_wall = rm.force_impulse(t, fx, self.t_f)
+        t, px = self.column("protection", "Fx [N/m]")
+        _, py = self.column("protection", "Fy [N/m]")
+        if t and self.protection != "none":
+            self.IF_prot = rm.magnitude(rm.force_impulse(t, px, self.t_f),
+                                        rm.force_impulse(t, py, self.t_f))
+        t, v = self.column("volume_r0", "V [m^2]")
+        if t:
+            self.Vm, self.t0 = rm.mean_embarked_volume(t, v, self.t_f)
+        _, fy = self.column("deck_b0", "Fy [N/m]")
+        if fy:
+            self.deck_peak = max(abs(x) for x in fy)
+
+
+def apply_overrides(doc, overrides):
+    """A copy of the TOML document `doc` with "dotted.key=VALUE" overrides applied (as --set)."""
+    import copy
+    out = copy.deepcopy(doc)
+    for o in overrides:
+        key, _, text = o.partition("=")
+        try:
+            value = tomllib.loads("v = " + text)["v"]
+        except tomllib.TOMLDecodeError:
+            value = text
+        node = out
+        parts = key.split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = value
+    return out
+
+
+def collect(dirs):
+    """(runs, study manifests): every member of each study folder, and each run folder."""
+    runs, studies = [], []
+    for d in dirs:
+        manifest = os.path.join(d, "study.json")
+        if os.path.exists(manifest):
+            with open(manifest) as f:
+                study = json.load(f)
+            studies.append(study)
+            base = {}
+            if os.path.exists(study.get("base", "")):
+                with open(study["base"], "rb") as f:
+                    base = tomllib.load(f)
+            for m in study.get("members", []):
+                case = apply_overrides(base, m.get("overrides", []))
+                runs.append(Run(os.path.join(d, m["folder"]), m["name"],
+                                case.get("green_water")))
+        elif os.path.exists(os.path.join(d, "provenance.json")):
+            runs.append(Run(d))
+        else:
+            fail(f"{d}: neither a run folder (provenance.json) nor a study folder (study.json)")
+    return runs, studies
+
+
+def primary_runs(runs):
+    """Per configuration (event, protection, orientation, length): the finest complete run."""
+    best = {}
+    for r in runs:
+        if not r.complete:
+            continue
+        if r.config not in best or (r.resolution or 0) > (best[r.config].resolution or 0):
+            best[r.config] = r
+    return best
+
+
+def fmt(x, digits=3):
+    if x is None:
+        return "–"
+    if isinstance(x, str):
+        return x
+    if x == 0:
+        return "0"
+    return f"{x:.{digits}g}"
+
+
+def md_table(header, rows):
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for r in rows:
+        lines.append("| " + " | ".join(fmt(c) if not isinstance(c, str) else c for c in r) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_csv(path, header, rows):
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        for r in rows:
+            w.writerow(["" if c is None else c for c in r])
+
+
+def reference_of(best, run):
+    return best.get((run.event, "none", "", None))
+
+
+def derived_rows(runs, best):
+    header = ["run", "event", "protection", "lb [m]", "h1/l0", "status", "I_p [N s/m2]",
+              "t_p [s]", "t_f [s]", "I_F wall [N s/m]", "|I_F| protection [N s/m]",
+              "V_m [m2]", "t_0 [s]", "peak deck Fy [N/m]", "wall reduction [%]",
+              "volume reduction [%]", "note"]
+    rows = []
+    for r in runs:
+        ref = reference_of(best, r) if r.complete else None
+        red_wall = red_vol = None
+        note = []
+        if r.complete and r.protection != "none" and ref is not None:
+            red_wall = rm.reduction(ref.IF_wall, r.IF_wall)
+            red_vol = rm.reduction(ref.Vm, r.Vm)
+            if ref.resolution != r.resolution:
+                note.append(f"reference at h1/l0 = {ref.resolution}")
+        if r.under_resolved:
+            note.append(f"under-resolved (h1/l0 < {CONVERGED_RESOLUTION})")
+        if not r.complete:
+            note.append(f"not in the numbers: {r.status}")
+        rows.append([r.name, r.event, r.label if r.case else "?",
+                     r.length, r.resolution, r.status, r.Ip, r.tp, r.t_f, r.IF_wall, r.IF_prot,
+                     r.Vm, r.t0, r.deck_peak, red_wall, red_vol, "; ".join(note)])
+    return header, rows
+
+
+def verdict_reduction(ours, paper, run):
+    if run is None:
+        return "not comparable (member not run)", None
+    if ours is None:
+        return "not comparable (reference missing or zero)", None
+    tag = f" (h1/l0 = {run.resolution}, under-resolved)" if run.under_resolved else ""
+    if abs(ours - paper) <= REPRODUCED_PP:
+        return "reproduced" + tag, ours
+    if (ours > 0) == (paper > 0):
+        return "direction reproduced, magnitude not" + tag, ours
+    return "not reproduced" + tag, ours
+
+
+def findings(best):
+    rows = []
+    for what, table, attr in (("wall impulse", PAPER_WALL_REDUCTION, "IF_wall"),
+                              ("mean embarked volume", PAPER_VOLUME_REDUCTION, "Vm")):
+        for event, kind, orient, lb, paper in table:
+            run = best.get((event, kind, orient, lb))
+            ref = best.get((event, "none", "", None))
+            ours = None
+            if run is not None and ref is not None:
+                ours = rm.reduction(getattr(ref, attr), getattr(run, attr))
+            verdict, _ = verdict_reduction(ours, paper, run)
+            rows.append([f"{event}: {kind} {orient} lb = {lb:.3f} m reduces the {what}",
+                         f"{paper} %", "–" if ours is None else f"{ours:.0f} %", verdict])
+    # Gratings carry smaller impulses than solid plates (same event, orientation and length).
+    for event in ("C1", "C4"):
+        pairs = []
+        for orient in ("vertical", "horizontal"):
+            for lb in (0.040, 0.075):
+                g, s = best.get((event, "grating", orient, lb)), best.get((event, "solid", orient, lb))
+                if g and s and g.IF_prot is not None and s.IF_prot is not None:
+                    pairs.append((g.IF_prot < s.IF_prot, f"{orient} {lb:.3f}: {g.IF_prot:.3g} vs {s.IF_prot:.3g}"))
+        if not pairs:
+            verdict = "not comparable (grating or solid members not run)"
+            ours = "–"
+        else:
+            held = sum(1 for ok, _ in pairs if ok)
+            verdict = "reproduced" if held == len(pairs) else f"not reproduced ({held}/{len(pairs)} pairs)"
+            ours = "; ".join(text for _, text in pairs)
+        rows.append([f"{event}: gratings carry smaller impulses than solid plates (|I_F| on the "
+                     "protection, N s/m)", "grating < solid", ours, verdict])
+    c1, c4 = best.get(("C1", "none", "", None)), best.get(("C4", "none", "", None))
+    if c1 and c4 and c1.deck_peak and c4.deck_peak:
+        ratio = c4.deck_peak / c1.deck_peak
+        ok = RATIO_RANGE[0] <= ratio <= RATIO_RANGE[1]
+        tag = " (under-resolved)" if c1.under_resolved or c4.under_resolved else ""
+        rows.append(["C4 deck forces are about 10 times C1's (peak deck_b0 Fy, no protection)",
+                     "≈ 10", f"{ratio:.1f}",
+                     ("reproduced" if ok else f"not reproduced (outside {RATIO_RANGE[0]:g}–"
+                      f"{RATIO_RANGE[1]:g})") + tag])
+    else:
+        rows.append(["C4 deck forces are about 10 times C1's", "≈ 10", "–",
+                     "not comparable (c1-none or c4-none not run)"])
+    return ["paper finding (SPEC §4)", "paper", "ours", "verdict"], rows
+
+
+def convergence(runs):
+    """Runs of C4 without protection at several resolutions: Table 3 beside ours."""
+    c4 = [r for r in runs if r.complete and r.event == "C4" and r.protection == "none"]
+    by_res = {}
+    for r in c4:
+        by_res.setdefault(r.resolution, r)
+    if len(by_res) < 2:
+        return None
+    header = ["h1/l0", "l0 [mm]", "particles (ours / paper)", "Δt [ms]", "I_p ours [N s/m2]",
+              "I_p paper [N s/m2]", "difference [%]", "our wall time (threads)",
+              "paper (20 cores)", "our particle-steps/s"]
+    rows = []
+    for res in sorted(by_res):
+        r = by_res[res]
+        paper = PAPER_TABLE3.get(res, {})
+        diff = None
+        if paper and r.Ip is not None:
+            diff = (r.Ip - paper["Ip"]) / paper["Ip"] * 100.0
+        wall = r.prov.get("wall_seconds")
+        rows.append([res, r.l0 * 1e3 if r.l0 else None,
+                     f"{r.prov.get('particles', '?')} / {paper.get('particles', '–')}",
+                     r.dt * 1e3 if r.dt else None, r.Ip, paper.get("Ip"), diff,
+                     f"{wall / 60:.1f} min ({r.prov.get('threads', '?')})" if wall else "–",
+                     f"{paper['hours20']} h" if paper else "–",
+                     r.prov.get("particle_steps_per_second")])
+    return header, rows, by_res
+
+
+def plots(out, best, conv, plt):
+    figs = []
+
+    def panel_series(ax, runs_styles, probe, column, ylabel, title, marks=(), scale=1.0):
+        drawn = False
+        for run, key in runs_styles:
+            if run is None:
+                continue
+            t, y = run.column(probe, column)
+            if not t:
+                continue
+            colour, ls = STYLE[key]
+            ax.plot(t, [scale * v for v in y], color=colour, ls=ls, lw=0.8, label=run.label)
+            drawn = True
+        for tm, text in marks:
+            ax.axvline(tm, color="0.6", lw=0.6, ls=":")
+            ax.annotate(text, (tm, 1.0), xycoords=("data", "axes fraction"), fontsize=6,
+                        rotation=90, va="top", ha="right", color="0.4")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel(ylabel)
+        ax.set_title(title, fontsize=9)
+        if drawn:
+            ax.legend(fontsize=6)
+        else:
+            ax.text(0.5, 0.5, "not run", transform=ax.transAxes, ha="center")
+
+    # Fig. 3: wave elevation at WP0 and deck force, unprotected.
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5))
+    paper_marks = {"C1": [(0.80, "paper 0.80 s"), (1.05, "paper 1.05 s")],
+                   "C4": [(0.55, "paper MPS 0.55 s"), (0.65, "experiment 0.65 s")]}
+    for col, event in enumerate(("C1", "C4")):
+        ref = best.get((event, "none", "", None))
+        panel_series(axes[0][col], [(ref, ("none", ""))], "wave_wp0", "eta [m]", "η at WP0 [m]",
+                     f"({'ab'[col]}) {event}: wave elevation at WP0")
+        panel_series(axes[1][col], [(ref, ("none", ""))], "deck_b0", "Fy [N/m]",
+                     "downward force on b0, −Fy [N/m]",
+                     f"({'cd'[col]}) {event}: vertical force on the deck b0", paper_marks[event],
+                     scale=-1.0)
+    fig.tight_layout()
+    figs.append(("fig3_wave_deck.png", "Fig. 3 — wave elevation at WP0 and force on the deck b0 "
+                 "(no protection; dotted: the paper's peak times)", fig))
+
+    for fname, probe, column, ylabel, caption in (
+            ("fig4_wall_force.png", "wall_a0", "Fx [N/m]", "Fx on a0 [N/m]",
+             "Fig. 4 — horizontal force on the protected wall a0"),
+            ("fig5_protection_force.png", "protection", "F [N/m]", "|F| on the protection [N/m]",
+             "Fig. 5 — resultant force on the protection")):
+        fig, axes = plt.subplots(2, 2, figsize=(10, 6.5))
+        for row, event in enumerate(("C1", "C4")):
+            for col, lb in enumerate((0.040, 0.075)):
+                members = [] if probe == "protection" else [
+                    (best.get((event, "none", "", None)), ("none", ""))]
+                members += [(best.get((event, k, o, lb)), (k, o)) for k, o in PROTECTIONS]
+                panel_series(axes[row][col], members, probe, column, ylabel,
+                             f"({'abcd'[2 * row + col]}) {event}, lb = {lb:.3f} m")
+        fig.tight_layout()
+        figs.append((fname, caption, fig))
+
+    # Fig. 6: impulses versus lb; Fig. 7: mean embarked volume versus lb.
+    def versus_lb(ax, event, attr, ylabel, title, show_none):
+        drawn = False
+        for k, o in PROTECTIONS:
+            pts = [(lb, getattr(best[(event, k, o, lb)], attr)) for lb in (0.040, 0.075)
+                   if (event, k, o, lb) in best and getattr(best[(event, k, o, lb)], attr) is not None]
+            if pts:
+                colour, ls = STYLE[(k, o)]
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", color=colour,
+                        ls=ls, label=f"{k} {o}")
+                drawn = True
+        ref = best.get((event, "none", "", None))
+        if show_none and ref is not None and getattr(ref, attr) is not None:
+            ax.axhline(getattr(ref, attr), color="k", lw=0.8, ls=":", label="no protection")
+            drawn = True
+        ax.set_xlabel("protection length lb [m]")
+        ax.set_ylabel(ylabel)
+        ax.set_title(title, fontsize=9)
+        ax.set_xticks([0.040, 0.075])
+        if drawn:
+            ax.legend(fontsize=6)
+        else:
+            ax.text(0.5, 0.5, "not run", transform=ax.transAxes, ha="center")
+
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5))
+    for col, event in enumerate(("C1", "C4")):
+        versus_lb(axes[0][col], event, "IF_wall", "I_F on a0 [N s/m]",
+                  f"(a) {event}: impulse on the protected wall (t_f = {rm.T_F[event]} s)", True)
+        versus_lb(axes[1][col], event, "IF_prot", "|I_F| on the protection [N s/m]",
+                  f"(b) {event}: impulse on the protection", False)
+    fig.tight_layout()
+    figs.append(("fig6_impulses.png", "Fig. 6 — force impulses versus protection length", fig))
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    for col, event in enumerate(("C1", "C4")):
+        versus_lb(axes[col], event, "Vm", "V_m in R0 [m²]",
+                  f"({'ab'[col]}) {event}: mean embarked volume", True)
+    fig.tight_layout()
+    figs.append(("fig7_volume.png", "Fig. 7 — mean embarked volume in R0 versus protection "
+                 "length", fig))
+
+    if conv is not None:
+        _, _, by_res = conv
+        fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+        res = sorted(by_res)
+        ours = [by_res[r].Ip for r in res]
+        axes[0].plot(res, ours, "o-", label="greenmps")
+        pr = sorted(PAPER_TABLE3)
+        axes[0].plot(pr, [PAPER_TABLE3[r]["Ip"] for r in pr], "s--", color="0.4", label="paper")
+        axes[0].set_xscale("log", base=2)
+        axes[0].set_xlabel("resolution h1/l0")
+        axes[0].set_ylabel("I_p at c0 [N s/m²]")
+        axes[0].set_title("(a) pressure impulse versus resolution", fontsize=9)
+        axes[0].legend(fontsize=7)
+        walls = [by_res[r].prov.get("wall_seconds", float("nan")) / 3600 for r in res]
+        axes[1].plot(walls, ours, "o-", label="greenmps (this machine, threads in the table)")
+        axes[1].plot([PAPER_TABLE3[r]["hours20"] for r in pr], [PAPER_TABLE3[r]["Ip"] for r in pr],
+                     "s--", color="0.4", label="paper, 20 cores")
+        for r, w, ip in zip(res, walls, ours):
+            axes[1].annotate(str(r), (w, ip), fontsize=7, xytext=(3, 3), textcoords="offset points")
+        axes[1].set_xscale("log")
+        axes[1].set_xlabel("wall time [h]")
+        axes[1].set_ylabel("I_p at c0 [N s/m²]")
+        axes[1].set_title("(b) pressure impulse versus run time", fontsize=9)
+        axes[1].legend(fontsize=7)
+        fig.tight_layout()
+        figs.append(("table3_convergence.png", "Table 3 — convergence of I_p with resolution "
+                     "and run time", fig))
+
+    for fname, _, fig in figs:
+        fig.savefig(os.path.join(out, fname), dpi=130)
+        plt.close(fig)
+    return [(f, c) for f, c, _ in figs]
+
+
+def main():
+    ap = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n")[1])
+    ap.add_argument("dirs", nargs="+", help="run folders or study folders")
+    ap.add_argument("--out", help="report folder")
+    args = ap.parse_args()
+    for d in args.dirs:
+        if not os.path.isdir(d):
+            fail(f"{d}: no such folder")
+    runs, studies = collect(args.dirs)
+    if not runs:
+        fail("no runs in " + ", ".join(args.dirs))
+    out = args.out or (os.path.join(args.dirs[0], "report") if len(args.dirs) == 1 and studies
+                       else "report")
+    os.makedirs(out, exist_ok=True)
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError as exc:
+        fail(f"matplotlib is missing ({exc}); run with Debian's /usr/bin/python3 "
+             "(python3-matplotlib, scripts/install-deps.sh)")
+
+    best = primary_runs(runs)
+    header, rows = derived_rows(runs, best)
+    write_csv(os.path.join(out, "derived.csv"), header, rows)
+    derived_md = md_table(header, rows)
+    with open(os.path.join(out, "derived.md"), "w") as f:
+        f.write(derived_md)
+    fh, frows = findings(best)
+    findings_md = md_table(fh, frows)
+    with open(os.path.join(out, "findings.md"), "w") as f:
+        f.write(findings_md)
+    conv = convergence(runs)
+    conv_md = ""
+    if conv is not None:
+        write_csv(os.path.join(out, "convergence.csv"), conv[0], conv[1])
+        conv_md = md_table(conv[0], conv[1])
+        with open(os.path.join(out, "convergence.md"), "w") as f:
+            f.write(conv_md)
+    figures = plots(out, best, conv, plt)
+
+    complete = sum(1 for r in runs if r.complete)
+    lines = ["# greenmps study report", ""]
+    for s in studies:
+        lines.append(f"Study **{s.get('study')}**: {s.get('description', '')} "
+                     f"(`{s.get('study_file')}`, greenmps {s.get('greenmps')}).")
+    lines += ["", f"{complete} of {len(runs)} runs complete and in the numbers below; the others "
+              "are listed with their status.", ""]
+    lines += ["## Runs", "", md_table(
+        ["run", "status", "h1/l0", "Δt [s]", "particles", "wall time [s]", "threads",
+         "particle-steps/s"],
+        [[r.name, r.status, r.resolution, r.dt, r.prov.get("particles"),
+          r.prov.get("wall_seconds"), r.prov.get("threads"),
+          r.prov.get("particle_steps_per_second")] for r in runs])]
+    lines += ["## Derived quantities", "",
+              "I_p = ∫_0^{t_p} p dt at c0, t_p the end of the first pressure peak (smoothed over "
+              f"{rm.SMOOTH_WINDOW * 1e3:g} ms, from above {rm.PEAK_START_FRACTION:.0%} of its "
+              f"maximum until back below {rm.PEAK_END_FRACTION:.0%}); I_F = ∫_0^{{t_f}} F dt "
+              "with t_f = 1.3 s (C1), 1.7 s (C4), the protection's as |(∫Fx, ∫Fy)|; V_m = mean "
+              f"of V in R0 from t_0 (V first above {rm.ONSET_FRACTION:.0%} of its maximum) to "
+              "t_f. Reductions: (ref − value)/|ref| against the unprotected run of the same "
+              "event (negative: the protection increases it). Per unit width.", "",
+              derived_md]
+    lines += ["## The paper's findings beside ours", "",
+              f"Reduction verdicts: *reproduced* within ±{REPRODUCED_PP:g} percentage points of "
+              "the paper; *direction reproduced* when the load goes the same way; runs below "
+              f"h1/l0 = {CONVERGED_RESOLUTION} (where the paper's I_p converges) are marked "
+              "under-resolved.", "", findings_md]
+    if conv_md:
+        lines += ["## Convergence (paper Table 3)", "", conv_md]
+    lines += ["## Figures", ""]
+    for fname, caption in figures:
+        lines += [f"![{caption}]({fname})", "", f"*{caption}*", ""]
+    with open(os.path.join(out, "report.md"), "w") as f:
+        f.write("\n".join(lines))
+    print(f"report: {complete} run(s) -> {os.path.join(out, 'report.md')}")
+
+
+if __name__ == "__main__":
+    main()
