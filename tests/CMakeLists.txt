@@ -129,6 +129,19 @@ add_test(NAME validate_green_water
                  --table ${VAL}/green-water.md --plot ${VAL}/green-water.png)
 set_tests_properties(validate_green_water PROPERTIES FIXTURES_REQUIRED green_water LABELS validation)
 
+# Still water at h0 = h1 in the green-water geometry, 1 s: the structure's wetted front face
+# carries rho g h1^2/2 within 5 %, the dry a0, deck and protection carry nothing.
+add_test(NAME run_green_water_still
+         COMMAND greenmps run ${CMAKE_SOURCE_DIR}/cases/green-water-still.toml
+                 --out ${VAL}/green-water-still --threads 2)
+set_tests_properties(run_green_water_still PROPERTIES FIXTURES_SETUP green_water_still
+                     LABELS validation TIMEOUT 900 PROCESSORS 2)
+add_test(NAME validate_green_water_still
+         COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/still_water.py ${VAL}/green-water-still
+                 --table ${VAL}/green-water-still.md)
+set_tests_properties(validate_green_water_still PROPERTIES FIXTURES_REQUIRED green_water_still
+                     LABELS validation)
+
 # --- Study and report (SPEC §7 study/report; docs/guide.md) -------------------------------
 # The report's arithmetic against hand-computed series.
 add_test(NAME report_metrics
