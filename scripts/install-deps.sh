@@ -7,6 +7,8 @@ packages=(
   libeigen3-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev
   clang-format clang-tidy clang-14 libclang-rt-14-dev
   python3 python3-numpy python3-matplotlib python3-vtk9
+  # tests/study/slurm_cluster.py: a single-node Slurm started by the test
+  slurmctld slurmd slurm-client munge
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -161,3 +161,11 @@ foreach(study paper convergence)
 endforeach()
 set_tests_properties(check_study_paper PROPERTIES PASS_REGULAR_EXPRESSION "study paper: 18 members")
 set_tests_properties(check_study_convergence PROPERTIES PASS_REGULAR_EXPRESSION "study convergence: 5 members")
+# The emitted Slurm array on a real single-node Slurm (Debian's slurmctld, slurmd, munge,
+# started privately by the test); skipped (77) when not root or Slurm is not installed.
+add_test(NAME study_slurm_cluster
+         COMMAND ${SYSTEM_PYTHON} -B ${CMAKE_CURRENT_SOURCE_DIR}/study/slurm_cluster.py
+                 $<TARGET_FILE:greenmps> ${CMAKE_CURRENT_SOURCE_DIR}/study/tiny.toml
+                 ${CMAKE_CURRENT_BINARY_DIR}/slurm)
+set_tests_properties(study_slurm_cluster PROPERTIES LABELS validation TIMEOUT 420
+                     SKIP_RETURN_CODE 77 PROCESSORS 2)
