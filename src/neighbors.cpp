@@ -43,17 +43,30 @@ void NeighborList<Dim>::build(const Particles<Dim>& particles) {
     lo = lo.cwiseMin(x[i]);
     hi = hi.cwiseMax(x[i]);
   }
+  // Cells of side hc >= h: a cell and its neighbours hold every pair closer than h. hc = h
+  // unless a few far-flung particles would make the grid much larger than the particle count
+  // (memory and time for empty cells): then the cells grow until the grid has at most
+  // max(8 n, 4096) cells. Larger cells cost more distance checks, never a missed pair.
   std::array<long, 3> dims{1, 1, 1};
-  constexpr long kMaxCellsPerAxis = 1L << 20;
   for (int d = 0; d < Dim; ++d) {
     if (n == 0 || hi[d] < lo[d]) {
       lo[d] = 0.0;
       hi[d] = 0.0;
     }
-    dims[d] = std::clamp(static_cast<long>((hi[d] - lo[d]) / h) + 1, 1L, kMaxCellsPerAxis);
+    lo[d] = std::max(lo[d], -1e150);  // keeps hi - lo finite; clamping is exact (monotone)
+    hi[d] = std::min(hi[d], 1e150);
   }
+  const double max_cells = std::max(8.0 * static_cast<double>(n), 4096.0);
+  double hc = h;
+  for (int attempt = 0; attempt < 64; ++attempt) {
+    double total = 1.0;
+    for (int d = 0; d < Dim; ++d) total *= std::floor((hi[d] - lo[d]) / hc) + 1.0;
+    if (total <= max_cells) break;
+    hc *= std::max(1.01, std::pow(total / max_cells, 1.0 / Dim));
+  }
+  for (int d = 0; d < Dim; ++d) dims[d] = static_cast<long>((hi[d] - lo[d]) / hc) + 1;
   auto cellCoord = [&](const Vec<Dim>& p, int d) {
-    const double c = std::isfinite(p[d]) ? std::floor((p[d] - lo[d]) / h) : 0.0;
+    const double c = std::isfinite(p[d]) ? std::floor((p[d] - lo[d]) / hc) : 0.0;
     return std::clamp(static_cast<long>(c), 0L, dims[d] - 1);
   };
   const std::size_t cells = static_cast<std::size_t>(dims[0] * dims[1] * dims[2]);

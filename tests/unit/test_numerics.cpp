@@ -83,6 +83,19 @@ TEST(Neighbours, CellEdgeAndCutoffCases) {
   EXPECT_EQ(listPairs(p, nl), bruteForcePairs(p, h));
 }
 
+TEST(Neighbours, FarFlungParticlesDoNotBlowUpTheGrid) {
+  // A lattice plus particles 1e9 m and 1e300 m away on both axes: cells of side h would
+  // need ~1e22 (and an overflowing number of) cells; the grid grows its cells instead and the
+  // lists still equal brute force (the far particles have no neighbours).
+  Particles<2> p = test::fluidBlock(30, 30, 0.01);
+  p.add(Vec<2>(1e9, 1e9), Kind::fluid, -1);
+  p.add(Vec<2>(-1e300, 1e300), Kind::fluid, -1);
+  p.add(Vec<2>(1e9 + 0.005, 1e9), Kind::fluid, -1);  // a far pair: still found
+  NeighborList<2> nl(0.04, 0.01);
+  nl.build(p);
+  EXPECT_EQ(listPairs(p, nl), bruteForcePairs(p, 0.05));
+}
+
 TEST(Neighbours, RebuildsOnlyPastHalfSkin) {
   Particles<2> p = test::fluidBlock(10, 10, 0.01);
   NeighborList<2> nl(0.04, 0.004);
