@@ -51,6 +51,7 @@ add_library(greenmps_core
   src/case_loader.cpp
   src/case_writer.cpp
   src/checkpoint.cpp
+  src/estimate.cpp
   src/green_water.cpp
   src/toml_reader.cpp
   src/geometry.cpp

@@ -12,6 +12,7 @@
 #include "bench.hpp"
 #include "case_loader.hpp"
 #include "checkpoint.hpp"
+#include "estimate.hpp"
 #include "geometry.hpp"
 #include "kernel.hpp"
 #include "output.hpp"

@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include "case_loader.hpp"
+#include "estimate.hpp"
 #include "run.hpp"
 #include "toml_reader.hpp"
 #include "version.hpp"

@@ -12,6 +12,7 @@
 
 #include "case_loader.hpp"
 #include "checkpoint.hpp"
+#include "estimate.hpp"
 #include "geometry.hpp"
 #include "run.hpp"
 #include "test_helpers.hpp"
