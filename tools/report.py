@@ -462,6 +462,36 @@ def plots(out, best, conv, plt):
     fig.tight_layout()
     figs.append(("fig6_impulses.png", "Fig. 6 — force impulses versus protection length", fig))
 
+    # The paper's reductions (SPEC §4) beside ours, one bar pair per finding.
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), gridspec_kw={"width_ratios": [13, 4]})
+    for ax, (table, attr, title) in zip(axes, (
+            (PAPER_WALL_REDUCTION, "IF_wall", "reduction of the impulse on a0"),
+            (PAPER_VOLUME_REDUCTION, "Vm", "reduction of V_m (C1, lb = 0.075 m)"))):
+        names, paper, ours = [], [], []
+        for event, kind, orient, lb, value in table:
+            run, ref = best.get((event, kind, orient, lb)), best.get((event, "none", "", None))
+            names.append(f"{event} {kind[0].upper()}{orient[0].upper()} {lb * 1000:.0f}")
+            paper.append(value)
+            r = rm.reduction(getattr(ref, attr), getattr(run, attr)) if run and ref else None
+            ours.append(float("nan") if r is None else r)
+        xs = range(len(names))
+        ax.bar([x - 0.2 for x in xs], paper, width=0.4, color="0.6", label="paper")
+        ax.bar([x + 0.2 for x in xs], ours, width=0.4, color="#1f77b4", label="greenmps")
+        for x, v in zip(xs, ours):
+            if math.isnan(v):
+                ax.annotate("not run", (x + 0.2, 2), rotation=90, fontsize=6, ha="center")
+        ax.set_xticks(list(xs))
+        ax.set_xticklabels(names, rotation=60, fontsize=7)
+        ax.set_ylabel("reduction [%]")
+        ax.set_title(title, fontsize=9)
+        ax.axhline(0, color="k", lw=0.5)
+        ax.legend(fontsize=7)
+    axes[0].set_xlabel("event, S/G = solid/grating, V/H = vertical/horizontal, lb [mm]",
+                       fontsize=7)
+    fig.tight_layout()
+    figs.append(("fig6c_reductions.png", "Reductions against the unprotected run: the paper's "
+                 "(SPEC §4) beside ours", fig))
+
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
     for col, event in enumerate(("C1", "C4")):
         versus_lb(axes[col], event, "Vm", "V_m in R0 [m²]",
