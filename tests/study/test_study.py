@@ -7,6 +7,7 @@ Checks, in WORKDIR (emptied first):
   list       --list names both members "to run" and runs nothing;
   run        --jobs 2 runs both members to "completed" and writes the report (report.md,
              derived.csv with both runs, the figures) and study.json;
+  snapshot   tools/plot_snapshot.py draws a member's snapshot;
   skip       a second study call skips both (their series files are not rewritten);
   changed    a study whose members' case changed is refused (exit 2) before anything runs,
              the old run folders untouched;
@@ -107,6 +108,13 @@ def main():
     for fig in ("fig3_wave_deck.png", "fig4_wall_force.png", "fig5_protection_force.png",
                 "fig6_impulses.png", "fig7_volume.png"):
         check(os.path.getsize(os.path.join(report, fig)) > 1000, f"run: {fig} drawn")
+
+    # a snapshot picture of a member (tools/plot_snapshot.py)
+    png = os.path.join(work, "snapshot.png")
+    r = run([sys.executable, "-B", os.path.join(HERE, "..", "..", "tools", "plot_snapshot.py"),
+             os.path.join(out, "c4-none"), "--time", "0.02", "--field", "speed", "--out", png], work)
+    check(r.returncode == 0 and os.path.getsize(png) > 1000, "plot_snapshot: a member's snapshot drawn",
+          r.stderr[-300:])
 
     # skip
     series = os.path.join(out, "c4-none", "series", "wall_a0.csv")
