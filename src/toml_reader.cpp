@@ -3,6 +3,7 @@
 #include "toml_reader.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <optional>
@@ -108,7 +109,127 @@ Range in(double lo, double hi, std::string_view brackets) {
   return Range{lo, hi, brackets.at(0) == '(', brackets.at(1) == ')', {}, {}};
 }
 
+namespace {
+
+/// The length of the well-formed UTF-8 sequence of a non-ASCII character at text[k], 0 when
+/// it is malformed (overlong, surrogate, past U+10FFFF, truncated).
+std::size_t utf8Length(std::string_view text, std::size_t k) {
+  const auto b = [&](std::size_t j) {
+    return j < text.size() ? static_cast<unsigned char>(text[j]) : 0u;
+  };
+  const unsigned lead = b(k);
+  std::size_t len = 0;
+  unsigned lo = 0x80, hi = 0xBF;  // the allowed range of the second byte
+  if (lead >= 0xC2 && lead <= 0xDF) {
+    len = 2;
+  } else if (lead >= 0xE0 && lead <= 0xEF) {
+    len = 3;
+    if (lead == 0xE0) lo = 0xA0;
+    if (lead == 0xED) hi = 0x9F;
+  } else if (lead >= 0xF0 && lead <= 0xF4) {
+    len = 4;
+    if (lead == 0xF0) lo = 0x90;
+    if (lead == 0xF4) hi = 0x8F;
+  } else {
+    return 0;
+  }
+  if (b(k + 1) < lo || b(k + 1) > hi) return 0;
+  for (std::size_t j = 2; j < len; ++j) {
+    if (b(k + j) < 0x80 || b(k + j) > 0xBF) return 0;
+  }
+  return len;
+}
+
+bool bareKeyCharacter(char c) {
+  return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+}
+
+/// toml++ 3.3.0 assumes (TOML_ASSERT_ASSUME, undefined behaviour in a release build) that a
+/// table header's key starts with a bare-key character or a quote (marzer/tomlplusplus#301:
+/// "[[=", "[[[1]]]"). This scan finds such headers first and reports them the way toml++
+/// would, so the parser never sees them. It tracks strings, comments and brackets so that
+/// arrays of arrays and inline tables in values are not mistaken for headers. It also refuses
+/// non-ASCII bytes outside strings and comments (invalid TOML 1.0, and toml++ reaches
+/// TOML_UNREACHABLE on U+FC6E..U+FEFE there).
+void refuseWhatTomlppAssumesAway(std::string_view text, const std::string& source_name) {
+  int line = 1, depth = 0;
+  bool line_start = true;
+  const std::size_t n = text.size();
+  auto at = [&](std::size_t k) { return k < n ? text[k] : '\0'; };
+  for (std::size_t k = 0; k < n; ++k) {
+    const char c = text[k];
+    if (c == '\n') {
+      ++line;
+      line_start = true;
+      continue;
+    }
+    if (c == ' ' || c == '\t' || c == '\r') continue;
+    if (c == '#') {
+      while (k + 1 < n && text[k + 1] != '\n') ++k;
+      continue;
+    }
+    if (c == '"' || c == '\'') {
+      const bool multi = at(k + 1) == c && at(k + 2) == c;
+      k += multi ? 3 : 1;
+      for (; k < n; ++k) {
+        if (c == '"' && text[k] == '\\') {
+          if (at(k + 1) == '\n') ++line;
+          ++k;
+          continue;
+        }
+        if (text[k] == '\n') {
+          ++line;
+          if (!multi) break;  // an unterminated string: toml++ reports it
+        }
+        if (text[k] == c && (!multi || (at(k + 1) == c && at(k + 2) == c))) {
+          if (multi) k += 2;
+          break;
+        }
+      }
+      line_start = false;
+      continue;
+    }
+    if (c == '[' && depth == 0 && line_start) {
+      std::size_t j = k + 1;
+      if (at(j) == '[') ++j;
+      while (at(j) == ' ' || at(j) == '\t') ++j;
+      const char first = at(j);
+      if (!bareKeyCharacter(first) && first != '"' && first != '\'') {
+        throw CaseError(source_name, line,
+                        std::string("TOML syntax error: Error while parsing key: expected bare "
+                                    "key starting character or string delimiter, saw '") +
+                            (first == '\n' || first == '\0' ? std::string("end of line")
+                                                            : std::string(1, first)) +
+                            "'");
+      }
+      while (k + 1 < n && text[k + 1] != '\n') ++k;  // the header's rest: no values in it
+      continue;
+    }
+    if (static_cast<unsigned char>(c) >= 0x80) {
+      // TOML 1.0 allows non-ASCII text only in strings and comments; toml++ 3.3.0 reaches
+      // TOML_UNREACHABLE on some code points where it expects whitespace (U+FC6E..U+FEFE).
+      // A leading byte-order mark is allowed; at malformed UTF-8 the scan ends and toml++
+      // reports it ("invalid utf-8 sequence").
+      const std::size_t len = utf8Length(text, k);
+      if (len == 0) return;  // toml++ stops at (or before) the first malformed sequence
+      if (k == 0 && text.substr(0, 3) == "\xEF\xBB\xBF") {
+        k += 2;
+        continue;
+      }
+      throw CaseError(source_name, line,
+                      "TOML syntax error: a non-ASCII character outside a string or comment "
+                      "(TOML allows them only inside quotes or after #)");
+    }
+    line_start = false;
+    if (c == '[' || c == '{') ++depth;
+    if ((c == ']' || c == '}') && depth > 0) --depth;
+  }
+}
+
+}  // namespace
+
 toml::table parseDocument(std::string_view text, const std::string& source_name) {
+  refuseWhatTomlppAssumesAway(text, source_name);
   try {
     return toml::parse(text, std::string_view(source_name));
   } catch (const toml::parse_error& e) {
