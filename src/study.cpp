@@ -337,7 +337,16 @@ MemberState memberState(const Study& study, const StudyMember& member) {
   const std::string status = provenanceStatus(dir);
   if (status.empty()) return MemberState::missing;
   const std::string expected = caseToToml(loadCase(study.base.string(), member.overrides));
-  if (readText(dir / "case.toml") != expected) return MemberState::changed;
+  if (readText(dir / "case.toml") != expected) {
+    // Written by another greenmps version (a key added since, its default filled in now):
+    // the same case if it reads back to the same case as run.
+    try {
+      const CaseConfig old = loadCase((dir / "case.toml").string());
+      if (caseToToml(old) != expected) return MemberState::changed;
+    } catch (const CaseError&) {
+      return MemberState::changed;
+    }
+  }
   if (status == "completed") return MemberState::complete;
   if (status == "failed") return MemberState::failed;
   std::error_code ec;

@@ -123,6 +123,19 @@ def main():
     check(r.returncode == 0 and r.stderr.count("is complete: skipped") == 2,
           "skip: both complete members skipped")
     check(os.stat(series).st_mtime_ns == before, "skip: series not rewritten")
+    # A member written by an older greenmps: its case.toml lacks a key added since (here
+    # time.checkpoint_wall_interval, at its default). It reads back to the same case, so it
+    # is still complete.
+    case_toml = os.path.join(out, "c1-none", "case.toml")
+    with open(case_toml) as f:
+        text = f.read()
+    with open(case_toml, "w") as f:
+        f.write("".join(l for l in text.splitlines(True)
+                        if not l.startswith("checkpoint_wall_interval =")))
+    r = run([exe, "study", TINY, "--no-report"], work)
+    check(r.returncode == 0 and r.stderr.count("is complete: skipped") == 2,
+          "skip: a member whose case.toml lacks a key added since is still complete",
+          r.stderr[-300:])
 
     # changed
     changed = study_copy(os.path.join(work, "changed.toml"), "tiny", out,
