@@ -63,6 +63,7 @@ add_library(greenmps_core
   src/output.cpp
   src/run.cpp
   src/study.cpp
+  src/study_slurm.cpp
 )
 target_include_directories(greenmps_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(greenmps_core PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)

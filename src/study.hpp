@@ -78,6 +78,9 @@ std::vector<std::filesystem::path> emitSlurm(const Study& study, const std::file
 /// `greenmps report`: tools/report.py over run or study folders; returns its exit code.
 int runReport(const std::vector<std::string>& dirs, const std::string& out);
 
+/// greenmps itself, for child runs and scripts: `given` when not empty, else /proc/self/exe.
+std::string greenmpsExecutable(const std::string& given);
+
 /// The members selected by glob patterns (all when empty), in matrix order.
 std::vector<std::size_t> selectMembers(const Study& study, const std::vector<std::string>& only);
 
