@@ -129,6 +129,20 @@ add_test(NAME validate_green_water
                  --table ${VAL}/green-water.md --plot ${VAL}/green-water.png)
 set_tests_properties(validate_green_water PROPERTIES FIXTURES_REQUIRED green_water LABELS validation)
 
+# A protection against its unprotected reference: the solid vertical plate of lb = 0.075 m
+# nearly removes the C1 impulse on the protected wall (paper: 100 %; asserted >= 90 %).
+add_test(NAME run_c1_solid_vertical_075
+         COMMAND greenmps run ${CMAKE_SOURCE_DIR}/cases/green-water/c1-solid-vertical-075.toml
+                 --out ${VAL}/c1-solid-vertical-075 --threads 2 --set time.end=1.3
+                 --set time.snapshot_interval=0.1)
+set_tests_properties(run_c1_solid_vertical_075 PROPERTIES FIXTURES_SETUP protection_c1
+                     LABELS validation TIMEOUT 1500 PROCESSORS 2)
+add_test(NAME validate_protection_c1
+         COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/protection.py ${VAL}/c1-none
+                 ${VAL}/c1-solid-vertical-075 --min-reduction 90 --table ${VAL}/protection-c1.md)
+set_tests_properties(validate_protection_c1 PROPERTIES FIXTURES_REQUIRED "green_water;protection_c1"
+                     LABELS validation)
+
 # Still water at h0 = h1 in the green-water geometry, 1 s: the structure's wetted front face
 # carries rho g h1^2/2 within 5 %, the dry a0, deck and protection carry nothing.
 add_test(NAME run_green_water_still
