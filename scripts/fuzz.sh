@@ -11,12 +11,11 @@ scripts/install-deps.sh
 dir=${GREENMPS_FUZZ_DIR:-build/fuzz}
 mkdir -p "$dir/corpus" "$dir/obj"
 cxx=clang++-14
-# toml++ is compiled in (header-only) so that its parser is instrumented too. NDEBUG as in the
-# shipped library: toml++ 3.3's debug assertions abort on "[[=" and "[[[1]]]" (a precondition
-# of parse_key, upstream marzer/tomlplusplus#301); the release parser reports a syntax error
-# (tests/bad-cases/toml-header-*.toml), which is what the binary runs. Likewise
-# -fno-sanitize=unreachable: toml++ 3.3's is_non_ascii_whitespace() reaches TOML_UNREACHABLE
-# for U+FC6E..U+FEFE (tests/bad-cases/toml-unicode-fefd.toml; docs/reliability.md).
+# toml++ is compiled in (header-only) so that its parser is instrumented too. NDEBUG and
+# -fno-sanitize=unreachable as in the shipped library: toml++ 3.3 assumes away "[[=",
+# "[[[1]]]" (upstream marzer/tomlplusplus#301) and U+FC6E..U+FEFE where whitespace is
+# expected; the loader's pre-scan (toml_reader.cpp) refuses both before the parser sees
+# them (tests/bad-cases/toml-header-*.toml, toml-unicode-fefd.toml; docs/reliability.md).
 flags=(-std=c++20 -O1 -g -DNDEBUG -fno-omit-frame-pointer
        -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize=unreachable
        -fno-sanitize-recover=undefined
