@@ -238,6 +238,8 @@ def fmt(x, digits=3):
         return x
     if x == 0:
         return "0"
+    if 100 <= abs(x) < 1e7:
+        return f"{x:.0f}"
     return f"{x:.{digits}g}"
 
 
@@ -355,6 +357,16 @@ def convergence(runs):
               "I_p paper [N s/m2]", "difference [%]", "our wall time (threads)",
               "paper (20 cores)", "our particle-steps/s"]
     rows = []
+    # Resolutions of the paper's table not run here: the cost at the finest run's throughput.
+    finest = by_res[max(by_res)]
+    rate = finest.prov.get("particle_steps_per_second") or 0.0
+    for res in sorted(set(PAPER_TABLE3) - set(by_res)):
+        paper = PAPER_TABLE3[res]
+        steps = 2.0 / (paper["dt_ms"] * 1e-3)
+        estimate = (f"not run: ≈ {paper['particles'] * steps / rate / 3600:.1f} h "
+                    f"({finest.prov.get('threads', '?')}) est." if rate else "not run")
+        rows.append([res, paper["l0_mm"], f"– / {paper['particles']}", paper["dt_ms"], None,
+                     paper["Ip"], None, estimate, f"{paper['hours20']} h", None])
     for res in sorted(by_res):
         r = by_res[res]
         paper = PAPER_TABLE3.get(res, {})
@@ -368,6 +380,7 @@ def convergence(runs):
                      f"{wall / 60:.1f} min ({r.prov.get('threads', '?')})" if wall else "–",
                      f"{paper['hours20']} h" if paper else "–",
                      r.prov.get("particle_steps_per_second")])
+    rows.sort(key=lambda row: row[0])
     return header, rows, by_res
 
 
