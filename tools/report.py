@@ -279,6 +279,9 @@ def derived_rows(runs, best):
                 note.append(f"reference at h1/l0 = {ref.resolution}")
         if r.under_resolved:
             note.append(f"under-resolved (h1/l0 < {CONVERGED_RESOLUTION})")
+        t = r.case.get("time", {})
+        if t.get("courant_action") == "adapt":
+            note.append(f"Δt adapted to C ≤ {t.get('courant_max')}")
         if not r.complete:
             note.append(f"not in the numbers: {r.status}")
         rows.append([r.name, r.event, r.label if r.case else "?",
