@@ -290,9 +290,9 @@ def derived_rows(runs, best):
     return header, rows
 
 
-def verdict_reduction(ours, paper, run):
+def verdict_reduction(ours, paper, run, status="not run"):
     if run is None:
-        return "not comparable (member not run)", None
+        return f"not comparable (member {status})", None
     if ours is None:
         return "not comparable (reference missing or zero)", None
     tag = f" (h1/l0 = {run.resolution}, under-resolved)" if run.under_resolved else ""
@@ -303,7 +303,13 @@ def verdict_reduction(ours, paper, run):
     return "not reproduced" + tag, ours
 
 
-def findings(best):
+def findings(best, runs=()):
+    statuses = {}
+    for r in runs:  # why a configuration has no complete run: "failed", "not run", ...
+        if r.case or r.status != "not run":
+            statuses.setdefault(r.config, r.status)
+        else:
+            statuses.setdefault(r.config, "not run")
     rows = []
     for what, table, attr in (("wall impulse", PAPER_WALL_REDUCTION, "IF_wall"),
                               ("mean embarked volume", PAPER_VOLUME_REDUCTION, "Vm")):
@@ -313,7 +319,8 @@ def findings(best):
             ours = None
             if run is not None and ref is not None:
                 ours = rm.reduction(getattr(ref, attr), getattr(run, attr))
-            verdict, _ = verdict_reduction(ours, paper, run)
+            verdict, _ = verdict_reduction(ours, paper, run,
+                                           statuses.get((event, kind, orient, lb), "not run"))
             rows.append([f"{event}: {kind} {orient} lb = {lb:.3f} m reduces the {what}",
                          f"{paper} %", "–" if ours is None else f"{ours:.0f} %", verdict])
     # Gratings carry smaller impulses than solid plates (same event, orientation and length).
@@ -578,7 +585,7 @@ def main():
     derived_md = md_table(header, rows)
     with open(os.path.join(out, "derived.md"), "w") as f:
         f.write(derived_md)
-    fh, frows = findings(best)
+    fh, frows = findings(best, runs)
     findings_md = md_table(fh, frows)
     with open(os.path.join(out, "findings.md"), "w") as f:
         f.write(findings_md)
