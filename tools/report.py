@@ -607,10 +607,10 @@ def main():
               "are listed with their status.", ""]
     lines += ["## Runs", "", md_table(
         ["run", "status", "h1/l0", "Δt [s]", "particles", "wall time [s]", "threads",
-         "particle-steps/s"],
+         "particle-steps/s", "reason"],
         [[r.name, r.status, r.resolution, r.dt, r.prov.get("particles"),
           r.prov.get("wall_seconds"), r.prov.get("threads"),
-          r.prov.get("particle_steps_per_second")] for r in runs])]
+          r.prov.get("particle_steps_per_second"), r.prov.get("reason") or ""] for r in runs])]
     lines += ["## Derived quantities", "",
               "I_p = ∫_0^{t_p} p dt at c0, t_p the end of the first pressure peak (smoothed over "
               f"{rm.SMOOTH_WINDOW * 1e3:g} ms, from above {rm.PEAK_START_FRACTION:.0%} of its "
