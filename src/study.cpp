@@ -439,7 +439,10 @@ void writeManifest(const Study& study, const std::vector<MemberState>& states) {
   }
   j["members"] = members;
   fs::create_directories(study.output);
-  const fs::path tmp = study.output / "study.json.tmp";
+  // A temporary name of this process's own: Slurm array tasks of one study run at once and
+  // each writes the manifest (found by tests/study/slurm_cluster.py); the rename is atomic,
+  // the last writer wins, and the report reads the members' states from their folders.
+  const fs::path tmp = study.output / ("study.json.tmp." + std::to_string(getpid()));
   {
     std::ofstream out(tmp);
     out << j.dump(2) << "\n";
