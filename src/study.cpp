@@ -279,14 +279,17 @@ Study loadStudy(const std::string& path) {
   return loadStudyFromString(text, path, folder.empty() ? fs::path(".") : folder);
 }
 
-void validateMembers(const Study& study) {
+std::vector<CaseConfig> loadMembers(const Study& study) {
+  std::vector<CaseConfig> configs;
+  configs.reserve(study.members.size());
   for (const auto& m : study.members) {
     try {
-      (void)loadCase(study.base.string(), m.overrides);
+      configs.push_back(loadCase(study.base.string(), m.overrides));
     } catch (const CaseError& e) {
       throw CaseError(study.file, m.line, "member " + m.name + ": " + e.what());
     }
   }
+  return configs;
 }
 
 const char* stateName(MemberState s) {
@@ -332,11 +335,11 @@ std::string provenanceStatus(const fs::path& dir, std::string* reason = nullptr)
 
 }  // namespace
 
-MemberState memberState(const Study& study, const StudyMember& member) {
+MemberState memberState(const Study& study, const StudyMember& member, const CaseConfig& config) {
   const fs::path dir = memberDir(study, member);
   const std::string status = provenanceStatus(dir);
   if (status.empty()) return MemberState::missing;
-  const std::string expected = caseToToml(loadCase(study.base.string(), member.overrides));
+  const std::string expected = caseToToml(config);
   if (readText(dir / "case.toml") != expected) {
     // Written by another greenmps version (a key added since, its default filled in now):
     // the same case if it reads back to the same case as run.
@@ -460,7 +463,8 @@ std::string greenmpsExecutable(const std::string& given) {
 }
 
 int runStudy(const Study& study, const StudyOptions& options) {
-  validateMembers(study);  // every member, before anything runs (throws CaseError)
+  // Every member, before anything runs (throws CaseError).
+  const std::vector<CaseConfig> configs = loadMembers(study);
   std::vector<std::size_t> selected = selectMembers(study, options.only);
   if (selected.empty()) {
     throw CaseError(study.file, 0, "no member of the study matches --only");
@@ -476,7 +480,7 @@ int runStudy(const Study& study, const StudyOptions& options) {
   }
   std::vector<MemberState> states(study.members.size(), MemberState::missing);
   for (std::size_t i = 0; i < study.members.size(); ++i) {
-    states[i] = memberState(study, study.members[i]);
+    states[i] = memberState(study, study.members[i], configs[i]);
   }
   std::vector<std::string> changed;
   for (std::size_t i : selected) {
@@ -518,7 +522,7 @@ int runStudy(const Study& study, const StudyOptions& options) {
   std::vector<std::size_t> queue;
   int failed = 0, skipped = 0;
   for (std::size_t i : selected) {
-    const CaseConfig c = loadCase(study.base.string(), study.members[i].overrides);
+    const CaseConfig& c = configs[i];
     const ResourceEstimate e = estimateResources(c);
     work[i] = e.particles * e.steps;
     end_time[i] = c.time.end;

@@ -9,6 +9,8 @@
 #include <utility>
 #include <vector>
 
+#include "case_config.hpp"
+
 namespace greenmps {
 
 struct StudyMember {
@@ -28,7 +30,7 @@ struct Study {
 };
 
 /// Reads and expands a study file strictly (unknown keys, wrong types, empty axes, duplicate
-/// member names: CaseError with FILE:LINE). Does not load the base case: see validateMembers.
+/// member names: CaseError with FILE:LINE). Does not load the base case: see loadMembers.
 /// `output` is [study] output resolved against the study file's folder, or runs/<name>.
 Study loadStudy(const std::string& path);
 Study loadStudyFromString(const std::string& text, const std::string& source_name,
@@ -36,8 +38,8 @@ Study loadStudyFromString(const std::string& text, const std::string& source_nam
 
 /// Loads the base case with every member's overrides, before anything runs: the first member
 /// that does not validate throws CaseError at the study file's matrix line, with the case's
-/// own message ("member NAME: FILE:LINE: ...").
-void validateMembers(const Study& study);
+/// own message ("member NAME: FILE:LINE: ..."). Returns the members' cases, in member order.
+std::vector<CaseConfig> loadMembers(const Study& study);
 
 /// What a member's run folder holds (provenance.json status, case.toml, checkpoint/).
 enum class MemberState {
@@ -48,7 +50,8 @@ enum class MemberState {
   changed,    // the folder holds a run of a different case: refused, never overwritten
 };
 const char* stateName(MemberState s);
-MemberState memberState(const Study& study, const StudyMember& member);
+/// `config` is the member's case as loadMembers gives it.
+MemberState memberState(const Study& study, const StudyMember& member, const CaseConfig& config);
 
 struct StudyOptions {
   int jobs = 1;                   // members run at once

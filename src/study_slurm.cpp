@@ -36,15 +36,14 @@ std::string slurmTime(double seconds) {
 std::vector<fs::path> emitSlurm(const Study& study, const fs::path& dir,
                                 const std::string& study_file, const std::string& executable,
                                 int threads, const std::vector<std::string>& only) {
-  validateMembers(study);
+  const std::vector<CaseConfig> configs = loadMembers(study);
   const std::vector<std::size_t> selected = selectMembers(study, only);
   if (selected.empty()) throw CaseError(study.file, 0, "no member of the study matches --only");
   threads = std::max(1, threads);
   // Time limit: the conservative estimate of the slowest member, 1.5 x, at least 10 minutes.
   double longest = 0.0;
   for (std::size_t i : selected) {
-    const ResourceEstimate e =
-        estimateResources(loadCase(study.base.string(), study.members[i].overrides));
+    const ResourceEstimate e = estimateResources(configs[i]);
     longest = std::max(longest, e.seconds_per_thread / threads);
   }
   fs::create_directories(dir / "logs");

@@ -70,8 +70,9 @@ key = "green_water.h0"
 values = [0.171]
 labels = ["c1"]
 )");
-  validateMembers(s);
-  const CaseConfig c = loadCase(kBase, s.members[0].overrides);
+  const std::vector<CaseConfig> configs = loadMembers(s);
+  ASSERT_EQ(configs.size(), 1u);
+  const CaseConfig& c = configs[0];
   EXPECT_EQ(c.name, "c1");
   ASSERT_TRUE(c.green_water.has_value());
   EXPECT_DOUBLE_EQ(c.green_water->h0, 0.171);
@@ -105,7 +106,7 @@ values = [-1.0]
 labels = ["neg"]
 )");
   try {
-    validateMembers(bad);
+    (void)loadMembers(bad);
     FAIL() << "invalid member accepted";
   } catch (const CaseError& e) {
     EXPECT_EQ(e.line(), 4);
