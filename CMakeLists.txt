@@ -63,6 +63,7 @@ add_library(greenmps_core
   src/output.cpp
   src/run.cpp
   src/study.cpp
+  src/study_run.cpp
   src/study_slurm.cpp
 )
 target_include_directories(greenmps_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)

@@ -81,6 +81,13 @@ std::vector<std::filesystem::path> emitSlurm(const Study& study, const std::file
 /// `greenmps report`: tools/report.py over run or study folders; returns its exit code.
 int runReport(const std::vector<std::string>& dirs, const std::string& out);
 
+/// A member's run folder: <output>/<member name>.
+std::filesystem::path memberFolder(const Study& study, const StudyMember& member);
+
+/// The "status" of a run folder's provenance.json ("" when absent or unreadable), and its
+/// "reason" into `reason` when given.
+std::string runStatus(const std::filesystem::path& dir, std::string* reason = nullptr);
+
 /// greenmps itself, for child runs and scripts: `given` when not empty, else /proc/self/exe.
 std::string greenmpsExecutable(const std::string& given);
 
