@@ -93,6 +93,11 @@ struct MethodConfig {
   double disturbance_speed = 1.0;             // C_s [m/s]
   double surface_beta = 0.98;                 // NPCD pnd threshold β
   double surface_delta = 0.2;                 // NPCD centroid threshold δ [l0]
+  // Free-surface test of wall particles: "npcd" (the fluid's test) or "pnd" (pnd < β pnd0
+  // alone: a wall particle's missing neighbours can only be missing fluid).
+  std::string wall_surface = "npcd";
+  // Solved pressures below zero: "keep" (the paper's solve as is) or "clip" (set to 0).
+  std::string negative_pressure = "keep";
   // How dummy particles enter the pressure gradient: "mirror" (P of the nearest wall particle
   // of the body, extended hydrostatically), "exclude", or "zero" (P = 0).
   std::string dummy_in_gradient = "mirror";

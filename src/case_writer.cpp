@@ -85,6 +85,8 @@ void writeMethod(std::ostream& os, const MethodConfig& m) {
      << "disturbance_speed = " << num(m.disturbance_speed) << "\n"
      << "surface_beta = " << num(m.surface_beta) << "\n"
      << "surface_delta = " << num(m.surface_delta) << "\n"
+     << "wall_surface = " << str(m.wall_surface) << "\n"
+     << "negative_pressure = " << str(m.negative_pressure) << "\n"
      << "dummy_in_gradient = " << str(m.dummy_in_gradient) << "\n"
      << "collision = " << str(m.collision) << "\n"
      << "collision_distance = " << num(m.collision_distance) << "\n"

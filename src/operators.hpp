@@ -31,10 +31,12 @@ void computePnd(const Particles<Dim>& p, const NeighborList<Dim>& nl, double re,
 template <int Dim>
 std::size_t detectFreeSurface(Particles<Dim>& p, const NeighborList<Dim>& nl,
                               const std::vector<double>& pnd, double re, double pnd0, double beta,
-                              double delta_l0) {
+                              double delta_l0, bool wall_by_pnd = false) {
   parallelFor(p.size(), [&](std::size_t i) {
     std::uint8_t s = 0;
-    if (p.kind[i] != Kind::dummy && pnd[i] < beta * pnd0) {
+    if (wall_by_pnd && p.kind[i] == Kind::wall) {
+      s = pnd[i] < beta * pnd0 ? 1 : 0;
+    } else if (p.kind[i] != Kind::dummy && pnd[i] < beta * pnd0) {
       Vec<Dim> centroid = Vec<Dim>::Zero();
       double sum_w = 0.0;
       int count = 0;

@@ -149,15 +149,17 @@ CgResult solveCg(const CsrMatrix& a, const std::vector<double>& b, std::vector<d
       }
       return std::array<double, 2>{rz_block, rr_block};
     });
-    double rz_new = sums[0];
+    // z holds the Jacobi part D⁻¹ r; the coarse part enters r·z through (R r)·x_c and the new
+    // direction through x_c[aggregate]: two passes over the rows fewer than adding it to z.
+    const double rz_new = two_level ? sums[0] + coarse->solve(r) : sums[0];
     r_norm = std::sqrt(sums[1]);
-    if (two_level) {
-      coarse->addTo(r, z);
-      rz_new = deterministicSum(n, [&](std::size_t i) { return r[i] * z[i]; });
-    }
     const double beta = rz_new / rz;
     rz = rz_new;
-    parallelFor(n, [&](std::size_t i) { d[i] = z[i] + beta * d[i]; });
+    if (two_level) {
+      parallelFor(n, [&](std::size_t i) { d[i] = z[i] + coarse->correction(i) + beta * d[i]; });
+    } else {
+      parallelFor(n, [&](std::size_t i) { d[i] = z[i] + beta * d[i]; });
+    }
     ++it;
   }
   result.iterations = it;
@@ -170,6 +172,8 @@ void CoarseCorrection::setup(const CsrMatrix& a, const std::vector<std::int32_t>
                              const std::vector<std::int32_t>& members,
                              const std::vector<std::uint32_t>& member_start) {
   aggregate_of_ = aggregate_of;
+  members_ = members;
+  member_start_ = member_start;
   const std::size_t aggregates = member_start.size() - 1;
   // A_c = R A Rᵀ: row a sums A_ij over the rows i of aggregate a, by column aggregate. An
   // aggregate couples to a few neighbouring cells only, so a short list per row is enough;
@@ -213,13 +217,24 @@ void CoarseCorrection::setup(const CsrMatrix& a, const std::vector<std::int32_t>
   llt_.compute(ac);
   ready_ = llt_.info() == Eigen::Success;
   rc_.resize(static_cast<Eigen::Index>(aggregates));
+  xc_.resize(static_cast<Eigen::Index>(aggregates));
+}
+
+double CoarseCorrection::solve(const std::vector<double>& r) const {
+  const std::size_t aggregates = member_start_.size() - 1;
+  parallelFor(aggregates, [&](std::size_t g) {
+    double s = 0.0;
+    for (std::uint32_t m = member_start_[g]; m < member_start_[g + 1]; ++m)
+      s += r[static_cast<std::size_t>(members_[m])];
+    rc_[static_cast<Eigen::Index>(g)] = s;
+  });
+  xc_ = llt_.solve(rc_);
+  return rc_.dot(xc_);  // Eigen's fixed-order dot product: independent of the thread count
 }
 
 void CoarseCorrection::addTo(const std::vector<double>& r, std::vector<double>& z) const {
-  rc_.setZero();
-  for (std::size_t i = 0; i < r.size(); ++i) rc_[aggregate_of_[i]] += r[i];
-  const Eigen::VectorXd xc = llt_.solve(rc_);
-  parallelFor(r.size(), [&](std::size_t i) { z[i] += xc[aggregate_of_[i]]; });
+  solve(r);
+  parallelFor(r.size(), [&](std::size_t i) { z[i] += correction(i); });
 }
 
 template std::size_t numberUnknowns<2>(const Particles<2>&, std::vector<std::int32_t>&,

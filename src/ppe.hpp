@@ -87,12 +87,20 @@ class CoarseCorrection {
   void setup(const CsrMatrix& a, const std::vector<std::int32_t>& aggregate_of,
              const std::vector<std::int32_t>& members,
              const std::vector<std::uint32_t>& member_start);
+  /// Solves A_c x_c = R r and returns (R r)·x_c, which is rᵀ (Rᵀ A_c⁻¹ R r): the coarse term's
+  /// share of rᵀ M⁻¹ r, so CG needs no pass over the rows for it. R r is gathered per
+  /// aggregate in parallel, each aggregate's rows summed in increasing order.
+  double solve(const std::vector<double>& r) const;
+  /// (Rᵀ x_c)_i of the last solve().
+  double correction(std::size_t row) const { return xc_[aggregate_of_[row]]; }
   /// z += Rᵀ A_c⁻¹ R r.
   void addTo(const std::vector<double>& r, std::vector<double>& z) const;
   bool ready() const { return ready_; }
 
  private:
-  std::vector<std::int32_t> aggregate_of_;
+  std::vector<std::int32_t> aggregate_of_, members_;
+  std::vector<std::uint32_t> member_start_;
+  mutable Eigen::VectorXd xc_;
   Eigen::SimplicialLLT<Eigen::SparseMatrix<double>> llt_;
   std::vector<std::vector<std::pair<std::int32_t, double>>> rows_;  // A_c by aggregate
   Eigen::SparseMatrix<double> ac_;

@@ -65,7 +65,7 @@ void MpsSolver<Dim>::initialize(Particles<Dim>& p, double time) {
   nl_.build(p);
   computePnd(p, nl_, re_small_, p.pnd);
   detectFreeSurface(p, nl_, p.pnd, re_small_, small_.pnd0, method_.surface_beta,
-                    method_.surface_delta * l0_);
+                    method_.surface_delta * l0_, method_.wall_surface == "pnd");
 }
 
 template <int Dim>
@@ -101,7 +101,7 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     PhaseTimer t(times_.pnd_surface);
     computePnd(p, nl_, re_small_, p.pnd);
     info.surface = detectFreeSurface(p, nl_, p.pnd, re_small_, small_.pnd0, method_.surface_beta,
-                                     method_.surface_delta * l0_);
+                                     method_.surface_delta * l0_, method_.wall_surface == "pnd");
   }
   // 5. PPE with the TCPI source (Eq. 6), assembled symmetric positive definite.
   {
@@ -127,8 +127,11 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     info.ppe_iterations = cg.iterations;
     info.ppe_residual = cg.residual;
     info.ppe_converged = cg.converged;
-    parallelFor(
-        n, [&](std::size_t i) { p.pressure[i] = unknown_of_[i] >= 0 ? x_[unknown_of_[i]] : 0.0; });
+    const bool clip = method_.negative_pressure == "clip";
+    parallelFor(n, [&](std::size_t i) {
+      const double value = unknown_of_[i] >= 0 ? x_[unknown_of_[i]] : 0.0;
+      p.pressure[i] = clip ? std::max(value, 0.0) : value;
+    });
     setDummyPressure(p);
   }
   // 7. Pressure gradient and 8. correction of u and r.

@@ -186,3 +186,71 @@ TEST(Ppe, TwoLevelPreconditionerGivesTheSameSolutionInFewerIterations) {
   // Both within κ · 1e-10 of the exact solution (κ < 5000): they agree to 1e-6.
   EXPECT_LT(std::sqrt(diff / norm), 1e-6);
 }
+
+// method.wall_surface = "pnd": the wall particle of a side wall at the water line has a pnd
+// deficit (the fluid above it is missing) but a small centroid deviation (the wall goes on
+// above it), so the fluid's NPCD test keeps it solved; the pnd test alone marks it surface.
+TEST(FreeSurface, WaterLineWallParticleIsSurfaceOnlyWithThePndTest) {
+  const double l0 = 0.005;
+  CaseConfig config = test::tankCase(0.1, 0.04, 0.06, l0);
+  Particles<2> p = buildParticles(config);
+  const double re = 2.1 * l0;
+  NeighborList<2> nl(re, 0.0);
+  nl.build(p);
+  std::vector<double> pnd;
+  computePnd(p, nl, re, pnd);
+  const double pnd0 = latticeConstants<2>(re, l0).pnd0;
+  double top = -1.0;  // centre height of the top fluid row
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.kind[i] == Kind::fluid) top = std::max(top, p.position[i][1]);
+  // The left wall's particle beside the top fluid row, and one 4 rows deeper.
+  std::ptrdiff_t waterline = -1, deep = -1;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.kind[i] != Kind::wall || p.position[i][0] > 0.0) continue;
+    if (std::abs(p.position[i][1] - top) < 0.25 * l0) waterline = static_cast<std::ptrdiff_t>(i);
+    if (std::abs(p.position[i][1] - (top - 4 * l0)) < 0.25 * l0)
+      deep = static_cast<std::ptrdiff_t>(i);
+  }
+  ASSERT_GE(waterline, 0);
+  ASSERT_GE(deep, 0);
+  const auto w = static_cast<std::size_t>(waterline), d = static_cast<std::size_t>(deep);
+  // The premise: a pnd deficit without a large centroid deviation.
+  ASSERT_LT(pnd[w], 0.98 * pnd0);
+  ASSERT_LT(centroidDeviation(p, nl, w, re), 0.2 * l0);
+
+  detectFreeSurface(p, nl, pnd, re, pnd0, 0.98, 0.2 * l0);  // the paper's test everywhere
+  EXPECT_EQ(p.surface[w], 0);
+  EXPECT_EQ(p.surface[d], 0);
+  const std::vector<std::uint8_t> npcd = p.surface;
+  detectFreeSurface(p, nl, pnd, re, pnd0, 0.98, 0.2 * l0, true);
+  EXPECT_EQ(p.surface[w], 1);
+  EXPECT_EQ(p.surface[d], 0);
+  for (std::size_t i = 0; i < p.size(); ++i) {  // fluid particles keep the NPCD result
+    if (p.kind[i] == Kind::fluid) {
+      EXPECT_EQ(p.surface[i], npcd[i]) << i;
+    }
+  }
+}
+
+// method.negative_pressure = "clip": the same step gives max(P, 0) of the unclipped solve
+// (both start from rest, so both solve the same system), and the unclipped one does have
+// negative pressures, so the check can fail.
+TEST(Solver, ClippedPressuresAreTheSolvedOnesAboveZero) {
+  CaseConfig config = test::tankCase(0.1, 0.04, 0.06, 0.005);
+  Particles<2> kept = buildParticles(config);
+  Particles<2> clipped = kept;
+  MpsSolver<2> keep_solver{config};
+  config.method.negative_pressure = "clip";
+  MpsSolver<2> clip_solver{config};
+  keep_solver.initialize(kept);
+  clip_solver.initialize(clipped);
+  keep_solver.step(kept, 1e-4);
+  clip_solver.step(clipped, 1e-4);
+  std::size_t negative = 0;
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    if (kept.kind[i] == Kind::dummy) continue;
+    negative += kept.pressure[i] < 0.0;
+    EXPECT_EQ(clipped.pressure[i], std::max(kept.pressure[i], 0.0)) << i;
+  }
+  EXPECT_GT(negative, 0u);
+}
