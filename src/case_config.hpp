@@ -96,6 +96,9 @@ struct MethodConfig {
   // Free-surface test of wall particles: "npcd" (the fluid's test) or "pnd" (pnd < β pnd0
   // alone: a wall particle's missing neighbours can only be missing fluid).
   std::string wall_surface = "npcd";
+  // A particle marked surface at the previous step stays marked while pnd < (β + h) pnd0 and
+  // σ > (δ − h) l0; 0 = the paper's test without memory.
+  double surface_hysteresis = 0.0;
   // Solved pressures below zero: "keep" (the paper's solve as is) or "clip" (set to 0).
   std::string negative_pressure = "keep";
   // How dummy particles enter the pressure gradient: "mirror" (P of the nearest wall particle

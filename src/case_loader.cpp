@@ -228,13 +228,13 @@ void readPhysics(const TableReader& top, PhysicsConfig& p) {
 
 void readMethod(const TableReader& top, MethodConfig& m) {
   const TableReader r = top.subTable("method");
-  r.expectKeys({"re_small",           "re_large",           "pressure_gradient",
-                "source_pnd",         "source_velocity",    "compressibility",
-                "disturbance_speed",  "surface_beta",       "surface_delta",
-                "wall_surface",       "negative_pressure",  "dummy_in_gradient",
-                "collision",          "collision_distance", "collision_restitution",
-                "ppe_tolerance",      "ppe_max_iterations", "ppe_max_failures",
-                "ppe_preconditioner", "ppe_coarse_size",    "neighbor_skin"});
+  r.expectKeys(
+      {"re_small",          "re_large",           "pressure_gradient",  "source_pnd",
+       "source_velocity",   "compressibility",    "disturbance_speed",  "surface_beta",
+       "surface_delta",     "wall_surface",       "surface_hysteresis", "negative_pressure",
+       "dummy_in_gradient", "collision",          "collision_distance", "collision_restitution",
+       "ppe_tolerance",     "ppe_max_iterations", "ppe_max_failures",   "ppe_preconditioner",
+       "ppe_coarse_size",   "neighbor_skin"});
   m.re_small = r.number("re_small", m.re_small, in(1.5, 5.0, "[]"));
   Range re_large_range = in(m.re_small, 6.0, "[]");
   re_large_range.lo_name = "method.re_small";
@@ -248,6 +248,7 @@ void readMethod(const TableReader& top, MethodConfig& m) {
   m.surface_beta = r.number("surface_beta", m.surface_beta, in(0.0, 1.0, "()"));
   m.surface_delta = r.number("surface_delta", m.surface_delta, atLeast(0.0));
   m.wall_surface = r.choice("wall_surface", m.wall_surface, {"npcd", "pnd"});
+  m.surface_hysteresis = r.number("surface_hysteresis", m.surface_hysteresis, in(0.0, 0.2, "[]"));
   m.negative_pressure = r.choice("negative_pressure", m.negative_pressure, {"keep", "clip"});
   m.dummy_in_gradient =
       r.choice("dummy_in_gradient", m.dummy_in_gradient, {"mirror", "exclude", "zero"});

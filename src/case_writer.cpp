@@ -86,6 +86,7 @@ void writeMethod(std::ostream& os, const MethodConfig& m) {
      << "surface_beta = " << num(m.surface_beta) << "\n"
      << "surface_delta = " << num(m.surface_delta) << "\n"
      << "wall_surface = " << str(m.wall_surface) << "\n"
+     << "surface_hysteresis = " << num(m.surface_hysteresis) << "\n"
      << "negative_pressure = " << str(m.negative_pressure) << "\n"
      << "dummy_in_gradient = " << str(m.dummy_in_gradient) << "\n"
      << "collision = " << str(m.collision) << "\n"

@@ -28,15 +28,21 @@ void computePnd(const Particles<Dim>& p, const NeighborList<Dim>& nl, double re,
 /// NPCD free-surface detection (Tsukamoto, Cheng & Motezuki 2016) with the corrected
 /// centroid deviation of SPEC §2:  σ_i = ‖Σ_j w_ij r_ij‖ / Σ_j w_ij.
 /// i is free surface if pnd_i < β pnd0 and (σ_i > δ l0 or N_i ≤ 4). Sets p.surface.
+/// wall_by_pnd: wall particles by pnd_i < β pnd0 alone. hysteresis h > 0: a particle that
+/// p.surface marks already keeps the mark while pnd_i < (β + h) pnd0 and σ_i > (δ − h) l0.
 template <int Dim>
 std::size_t detectFreeSurface(Particles<Dim>& p, const NeighborList<Dim>& nl,
                               const std::vector<double>& pnd, double re, double pnd0, double beta,
-                              double delta_l0, bool wall_by_pnd = false) {
+                              double delta_l0, bool wall_by_pnd = false, double hysteresis = 0.0,
+                              double l0 = 0.0) {
   parallelFor(p.size(), [&](std::size_t i) {
     std::uint8_t s = 0;
+    const bool was = hysteresis > 0.0 && p.surface[i] != 0;
+    const double b = was ? beta + hysteresis : beta;
+    const double dl = was ? delta_l0 - hysteresis * l0 : delta_l0;
     if (wall_by_pnd && p.kind[i] == Kind::wall) {
-      s = pnd[i] < beta * pnd0 ? 1 : 0;
-    } else if (p.kind[i] != Kind::dummy && pnd[i] < beta * pnd0) {
+      s = pnd[i] < b * pnd0 ? 1 : 0;
+    } else if (p.kind[i] != Kind::dummy && pnd[i] < b * pnd0) {
       Vec<Dim> centroid = Vec<Dim>::Zero();
       double sum_w = 0.0;
       int count = 0;
@@ -49,7 +55,7 @@ std::size_t detectFreeSurface(Particles<Dim>& p, const NeighborList<Dim>& nl,
         ++count;
       }
       const double sigma = sum_w > 0.0 ? centroid.norm() / sum_w : 0.0;
-      s = (count <= 4 || sigma > delta_l0) ? 1 : 0;
+      s = (count <= 4 || sigma > dl) ? 1 : 0;
     }
     p.surface[i] = s;
   });

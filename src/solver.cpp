@@ -101,7 +101,8 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     PhaseTimer t(times_.pnd_surface);
     computePnd(p, nl_, re_small_, p.pnd);
     info.surface = detectFreeSurface(p, nl_, p.pnd, re_small_, small_.pnd0, method_.surface_beta,
-                                     method_.surface_delta * l0_, method_.wall_surface == "pnd");
+                                     method_.surface_delta * l0_, method_.wall_surface == "pnd",
+                                     method_.surface_hysteresis, l0_);
   }
   // 5. PPE with the TCPI source (Eq. 6), assembled symmetric positive definite.
   {

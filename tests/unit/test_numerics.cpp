@@ -188,23 +188,35 @@ TEST(Operators, DivergenceOfLinearFieldIsExactOnLattice) {
   EXPECT_NEAR(divergenceAt(f.p, f.nl, u, f.centre, 2.1 * f.l0, c.pnd0), 2.0, 1e-9);
 }
 
-TEST(FreeSurface, CentroidDeviationMatchesLatticeValues) {
-  // Half-plane of fluid, 30 columns × 12 rows; top row is the flat surface. SPEC §2:
-  // σ = 0 inside, ≈ 0.49 l0 on the surface, ≈ 0.015 l0 one layer below. The exact lattice
-  // sums are 2.1698/4.4198 = 0.4909 and 0.1/6.4897 = 0.0154.
-  const double l0 = 0.01;
-  const double re = 2.1 * l0;
+namespace {
+/// Half-plane of fluid, 30 columns × 12 rows at l0 = 1 cm; the top row is the flat surface.
+struct SurfaceBlock {
+  double l0 = 0.01;
+  double re = 2.1 * l0;
   Particles<2> p = test::fluidBlock(30, 12, l0);
-  NeighborList<2> nl(re, 0.0);
-  nl.build(p);
+  NeighborList<2> nl{re, 0.0};
+  std::vector<double> pnd;
+  double pnd0 = latticeConstants<2>(re, l0).pnd0;
+  SurfaceBlock() {
+    nl.build(p);
+    computePnd(p, nl, re, pnd);
+  }
+};
+}  // namespace
+
+TEST(FreeSurface, CentroidDeviationMatchesLatticeValues) {
+  // SPEC §2: σ = 0 inside, ≈ 0.49 l0 on the surface, ≈ 0.015 l0 one layer below. The exact
+  // lattice sums are 2.1698/4.4198 = 0.4909 and 0.1/6.4897 = 0.0154.
+  SurfaceBlock f;
+  const double l0 = f.l0, re = f.re, pnd0 = f.pnd0;
+  Particles<2>& p = f.p;
+  const NeighborList<2>& nl = f.nl;
+  const std::vector<double>& pnd = f.pnd;
   const std::size_t top = 11 * 30 + 15, below = 10 * 30 + 15, inside = 5 * 30 + 15;
   EXPECT_NEAR(centroidDeviation(p, nl, top, re) / l0, 0.4909, 1e-4);
   EXPECT_NEAR(centroidDeviation(p, nl, below, re) / l0, 0.0154, 1e-4);
   EXPECT_NEAR(centroidDeviation(p, nl, inside, re) / l0, 0.0, 1e-12);
 
-  std::vector<double> pnd;
-  computePnd(p, nl, re, pnd);
-  const double pnd0 = latticeConstants<2>(re, l0).pnd0;
   detectFreeSurface(p, nl, pnd, re, pnd0, 0.98, 0.2 * l0);
   EXPECT_EQ(p.surface[top], 1);
   EXPECT_EQ(p.surface[below], 0);
@@ -212,6 +224,28 @@ TEST(FreeSurface, CentroidDeviationMatchesLatticeValues) {
   // The surface row fails the pnd test (4.4198 < β pnd0 = 6.409); the row below passes it.
   EXPECT_NEAR(pnd[top], 4.4198, 1e-4);
   EXPECT_GT(pnd[below], 0.98 * pnd0);
+}
+
+// method.surface_hysteresis: on a flat surface σ = 0.4909 l0 (SPEC §2 lattice value). With
+// δ = 0.5 the surface row is not surface; with hysteresis h = 0.02 a particle already marked
+// keeps its mark (σ > (δ − h) l0 = 0.48 l0 and pnd < (β + h) pnd0), an unmarked one does not.
+TEST(FreeSurface, HysteresisKeepsAMarkedParticleInsideTheBand) {
+  SurfaceBlock f;
+  auto detect = [&](double hysteresis) {
+    detectFreeSurface(f.p, f.nl, f.pnd, f.re, f.pnd0, 0.98, 0.5 * f.l0, false, hysteresis, f.l0);
+  };
+  const std::size_t top = 11 * 30 + 15, marked = 11 * 30 + 14, inside = 5 * 30 + 15;
+  detect(0.0);
+  ASSERT_EQ(f.p.surface[top], 0);  // σ = 0.4909 l0 < 0.5 l0
+  ASSERT_EQ(f.p.surface[marked], 0);
+  f.p.surface[marked] = 1;  // as if the previous step had marked it
+  f.p.surface[inside] = 1;  // an interior particle outside the band (σ = 0) loses its mark
+  detect(0.02);
+  EXPECT_EQ(f.p.surface[top], 0);
+  EXPECT_EQ(f.p.surface[marked], 1);
+  EXPECT_EQ(f.p.surface[inside], 0);
+  detect(0.0);  // no memory
+  EXPECT_EQ(f.p.surface[marked], 0);
 }
 
 TEST(FreeSurface, IsolatedParticleIsSurface) {
