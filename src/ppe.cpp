@@ -42,18 +42,17 @@ void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
   a.rows = n;
   a.start.assign(n + 1, 0);
   a.diag.resize(n);
-  // A pair is in the operator when 0 < r² < r_e²; both passes use exactly this test, so that
+  // A pair is in the operator when 0 < r² < r_e²; both passes use exactly this test
+  // (inSupport, the one weightFromSquared applies, src/kernel.hpp), so that
   // pass 2 fills every slot pass 1 counted (w itself may round to 0 when r² is within an ulp
   // of r_e²: the entry is then a harmless 0, not a slot left with the previous step's value).
-  const double re2 = re * re;
-  auto inSupport = [re2](double r2) { return r2 > 0.0 && r2 < re2; };
   // Pass 1: row lengths (unknown neighbours within r_e).
   parallelFor(n, [&](std::size_t row) {
     const std::size_t i = static_cast<std::size_t>(particle_of[row]);
     std::uint32_t count = 0;
     for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
       if (unknown_of[*j] < 0) continue;
-      if (inSupport((p.position[*j] - p.position[i]).squaredNorm())) ++count;
+      if (inSupport((p.position[*j] - p.position[i]).squaredNorm(), re)) ++count;
     }
     a.start[row + 1] = count;
   });
@@ -70,7 +69,7 @@ void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
     for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
       if (p.kind[*j] == Kind::dummy) continue;
       const double r2 = (p.position[*j] - p.position[i]).squaredNorm();
-      if (!inSupport(r2)) continue;
+      if (!inSupport(r2, re)) continue;
       const double w = weightFromSquared(r2, re);
       if (unknown_of[*j] >= 0) {
         const float entry = static_cast<float>(c * w);
@@ -186,16 +185,16 @@ void CoarseCorrection::setup(const CsrMatrix& a, const std::vector<std::int32_t>
     if (slot.size() < aggregates) slot.assign(aggregates, -1);
     auto& row = rows_[g];
     row.clear();
+    auto add = [&](std::int32_t b, double v) {
+      std::int32_t& s = slot[static_cast<std::size_t>(b)];
+      if (s < 0) {
+        s = static_cast<std::int32_t>(row.size());
+        row.emplace_back(b, 0.0);
+      }
+      row[static_cast<std::size_t>(s)].second += v;
+    };
     for (std::uint32_t m = member_start[g]; m < member_start[g + 1]; ++m) {
       const std::size_t i = static_cast<std::size_t>(members[m]);
-      auto add = [&](std::int32_t b, double v) {
-        std::int32_t& s = slot[static_cast<std::size_t>(b)];
-        if (s < 0) {
-          s = static_cast<std::int32_t>(row.size());
-          row.emplace_back(b, 0.0);
-        }
-        row[static_cast<std::size_t>(s)].second += v;
-      };
       add(static_cast<std::int32_t>(g), a.diag[i]);
       for (std::uint32_t k = a.start[i]; k < a.start[i + 1]; ++k)
         add(aggregate_of[static_cast<std::size_t>(a.col[k])], static_cast<double>(a.val[k]));
