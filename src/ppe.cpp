@@ -213,7 +213,22 @@ void CoarseCorrection::setup(const CsrMatrix& a, const std::vector<std::int32_t>
     for (const auto& [b, v] : rows_[g]) ac.insertBack(b, static_cast<Eigen::Index>(g)) = v;
   }
   ac.finalize();
-  llt_.compute(ac);
+  // The ordering and symbolic analysis depend only on the pattern, which stays the same over
+  // most steps (particles move ~10⁻³ l0 a step): redo them only when it changes. Same pattern,
+  // same ordering, so the factor is the one compute() would give.
+  const auto* outer = ac.outerIndexPtr();
+  const auto* inner = ac.innerIndexPtr();
+  const bool same_pattern = analysed_ && pattern_outer_.size() == aggregates + 1 &&
+                            pattern_inner_.size() == nnz &&
+                            std::equal(outer, outer + aggregates + 1, pattern_outer_.begin()) &&
+                            std::equal(inner, inner + nnz, pattern_inner_.begin());
+  if (!same_pattern) {
+    llt_.analyzePattern(ac);
+    pattern_outer_.assign(outer, outer + aggregates + 1);
+    pattern_inner_.assign(inner, inner + nnz);
+    analysed_ = llt_.info() == Eigen::Success;
+  }
+  llt_.factorize(ac);
   ready_ = llt_.info() == Eigen::Success;
   rc_.resize(static_cast<Eigen::Index>(aggregates));
   xc_.resize(static_cast<Eigen::Index>(aggregates));

@@ -104,6 +104,8 @@ class CoarseCorrection {
   Eigen::SimplicialLLT<Eigen::SparseMatrix<double>> llt_;
   std::vector<std::vector<std::pair<std::int32_t, double>>> rows_;  // A_c by aggregate
   Eigen::SparseMatrix<double> ac_;
+  std::vector<int> pattern_outer_, pattern_inner_;  // A_c's pattern of the last analysis
+  bool analysed_ = false;
   mutable Eigen::VectorXd rc_;
   bool ready_ = false;
 };

@@ -185,6 +185,30 @@ TEST(Ppe, TwoLevelPreconditionerGivesTheSameSolutionInFewerIterations) {
   }
   // Both within κ · 1e-10 of the exact solution (κ < 5000): they agree to 1e-6.
   EXPECT_LT(std::sqrt(diff / norm), 1e-6);
+
+  // The ordering is kept while the coarse pattern stays: a correction set up before on another
+  // aggregation (pattern change: new analysis) and on halved values (same pattern: kept
+  // analysis) gives, set up on A, exactly what the fresh one gives.
+  std::vector<std::int32_t> chunk_of(a.rows), chunk_members(a.rows);
+  std::vector<std::uint32_t> chunk_start;
+  for (std::size_t k = 0; k < a.rows; ++k) {
+    chunk_of[k] = static_cast<std::int32_t>(k / 7);
+    chunk_members[k] = static_cast<std::int32_t>(k);
+    if (k % 7 == 0) chunk_start.push_back(static_cast<std::uint32_t>(k));
+  }
+  chunk_start.push_back(static_cast<std::uint32_t>(a.rows));
+  CsrMatrix halved = a;
+  for (auto& v : halved.val) v *= 0.5f;
+  for (auto& v : halved.diag) v *= 0.5;
+  CoarseCorrection reused;
+  reused.setup(a, chunk_of, chunk_members, chunk_start);
+  ASSERT_TRUE(reused.ready());
+  reused.setup(halved, agg, members, start);
+  reused.setup(a, agg, members, start);
+  std::vector<double> z_fresh(a.rows, 0.0), z_reused(a.rows, 0.0);
+  coarse.addTo(b, z_fresh);
+  reused.addTo(b, z_reused);
+  EXPECT_EQ(z_fresh, z_reused);
 }
 
 // method.wall_surface = "pnd": the wall particle of a side wall at the water line has a pnd
