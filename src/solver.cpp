@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -247,15 +248,46 @@ void MpsSolver<Dim>::buildCoarse(const Particles<Dim>& p) {
   const std::size_t n = particle_of_.size();
   auto& keys = coarse_keys_;  // reused: no allocation inside the step once sized
   keys.resize(n);
+  // Cell coordinates relative to the lowest cell of the unknowns, the first axis most
+  // significant: the key order is the cell order (x, then y, then z).
+  std::array<std::int64_t, Dim> lo, hi;
+  lo.fill(std::numeric_limits<std::int64_t>::max());
+  hi.fill(std::numeric_limits<std::int64_t>::min());
+  auto& cells = coarse_cells_;
+  cells.resize(n * Dim);
   for (std::size_t k = 0; k < n; ++k) {
     const Vec<Dim>& x = p.position[particle_of_[k]];
+    for (int d = 0; d < Dim; ++d) {
+      const auto c = static_cast<std::int64_t>(std::floor(x[d] / h));
+      cells[k * Dim + d] = c;
+      lo[d] = std::min(lo[d], c);
+      hi[d] = std::max(hi[d], c);
+    }
+  }
+  std::uint64_t span = 1;
+  for (int d = 0; d < Dim && n > 0; ++d) span *= static_cast<std::uint64_t>(hi[d] - lo[d] + 1);
+  for (std::size_t k = 0; k < n; ++k) {
     std::uint64_t key = 0;
     for (int d = 0; d < Dim; ++d)
-      key = key * (std::uint64_t{1} << 21) +
-            static_cast<std::uint64_t>(std::floor(x[d] / h) + static_cast<double>(1 << 20));
+      key = key * static_cast<std::uint64_t>(hi[d] - lo[d] + 1) +
+            static_cast<std::uint64_t>(cells[k * Dim + d] - lo[d]);
     keys[k] = {key, static_cast<std::uint32_t>(k)};
   }
-  std::sort(keys.begin(), keys.end());  // by cell, then row: a fixed order
+  // By cell, then row: a fixed order. A counting sort (stable in the row) when the grid of
+  // cells is not much larger than the rows, std::sort of the (cell, row) pairs otherwise:
+  // the same order either way.
+  if (n > 0 && span <= 4 * n) {
+    auto& count = coarse_count_;
+    count.assign(span + 1, 0);
+    for (const auto& key : keys) ++count[key.first + 1];
+    for (std::size_t c = 0; c < span; ++c) count[c + 1] += count[c];
+    auto& sorted = coarse_sorted_;
+    sorted.resize(n);
+    for (const auto& key : keys) sorted[count[key.first]++] = key;
+    keys.swap(sorted);
+  } else {
+    std::sort(keys.begin(), keys.end());
+  }
   aggregate_of_.assign(n, -1);
   std::size_t groups = 0;
   for (std::size_t a = 0; a < n; ++a) {

@@ -99,7 +99,9 @@ class MpsSolver {
   CoarseCorrection coarse_;
   std::vector<std::int32_t> aggregate_of_, members_;
   std::vector<std::uint32_t> member_start_;
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> coarse_keys_;
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> coarse_keys_, coarse_sorted_;
+  std::vector<std::int64_t> coarse_cells_;
+  std::vector<std::uint32_t> coarse_count_;
   void buildCoarse(const Particles<Dim>& p);
   PhaseTimes times_;
 };
