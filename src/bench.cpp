@@ -3,7 +3,9 @@
 
 #include <omp.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -63,6 +65,15 @@ double triadBandwidth() {
 }  // namespace
 
 int runBench(const BenchOptions& o) {
+  // The results file is opened before any compute, so a bad path costs nothing.
+  std::ofstream json_out(o.json_path);
+  if (!json_out) {
+    std::fprintf(stderr,
+                 "greenmps bench: cannot write --json %s: %s; give a file in an existing, "
+                 "writable folder\n",
+                 o.json_path.c_str(), std::strerror(errno));
+    return 2;
+  }
   setThreadCount(o.threads);
   const std::string file =
       o.case_file.empty()
@@ -168,7 +179,12 @@ int runBench(const BenchOptions& o) {
   j["solve_bandwidth"] = solve_bandwidth;
   j["roofline_ratio"] = solve_bandwidth / bandwidth;
   for (const auto& r : rows) j["phases"][r.name] = r.seconds;
-  std::ofstream(o.json_path) << j.dump(2) << "\n";
+  json_out << j.dump(2) << "\n";
+  json_out.close();
+  if (!json_out) {
+    std::fprintf(stderr, "greenmps bench: writing %s failed\n", o.json_path.c_str());
+    return 2;
+  }
   return 0;
 }
 

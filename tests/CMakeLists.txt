@@ -37,6 +37,13 @@ set_tests_properties(plot_geometry PROPERTIES LABELS unit TIMEOUT 120)
 set(VAL ${CMAKE_CURRENT_BINARY_DIR}/validation)
 set(VAL_SCRIPTS ${CMAKE_CURRENT_SOURCE_DIR}/validation)
 
+# greenmps bench refuses a --json it cannot write, before it computes anything.
+add_test(NAME bench_refuses_unwritable_json
+         COMMAND greenmps bench --resolution 16 --steps 1
+                 --json ${CMAKE_BINARY_DIR}/no-such-folder/bench.json)
+set_tests_properties(bench_refuses_unwritable_json PROPERTIES LABELS reliability
+                     PASS_REGULAR_EXPRESSION "cannot write --json .*no-such-folder")
+
 # Every shipped case validates and builds its particles.
 file(GLOB SHIPPED_CASES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cases/*.toml
      ${CMAKE_SOURCE_DIR}/cases/green-water/*.toml)

@@ -76,6 +76,7 @@ def main():
     a = ap.parse_args()
     if a.repeat < 1:
         ap.error("--repeat must be at least 1")
+    os.makedirs(a.json_dir, exist_ok=True)
     rows = []
     for res in [int(r) for r in a.resolutions.split(",")]:
         result = {}
