@@ -242,64 +242,75 @@ void MpsSolver<Dim>::pressureGradient(const Particles<Dim>& p) {
 
 template <int Dim>
 void MpsSolver<Dim>::buildCoarse(const Particles<Dim>& p) {
-  // Aggregates: square (cubic) cells of side ppe_coarse_size·l0, numbered in the order their
-  // first unknown appears, so the numbering depends only on the particle order.
+  // Aggregates: square (cubic) cells of side ppe_coarse_size·l0, numbered in cell order (x,
+  // then y, then z), rows in increasing order inside each: the numbering depends only on the
+  // particle order.
   const double h = method_.ppe_coarse_size * l0_;
   const std::size_t n = particle_of_.size();
-  auto& keys = coarse_keys_;  // reused: no allocation inside the step once sized
-  keys.resize(n);
-  // Cell coordinates relative to the lowest cell of the unknowns, the first axis most
-  // significant: the key order is the cell order (x, then y, then z).
+  // Cell coordinates, clamped to ±2^40 cells so that a particle thrown far away (or a NaN,
+  // which stops the run at the end of this step) cannot overflow the integer arithmetic.
+  constexpr double kFar = 1099511627776.0;  // 2^40
   std::array<std::int64_t, Dim> lo, hi;
   lo.fill(std::numeric_limits<std::int64_t>::max());
   hi.fill(std::numeric_limits<std::int64_t>::min());
-  auto& cells = coarse_cells_;
+  auto& cells = coarse_cells_;  // reused: no allocation inside the step once sized
   cells.resize(n * Dim);
   for (std::size_t k = 0; k < n; ++k) {
     const Vec<Dim>& x = p.position[particle_of_[k]];
     for (int d = 0; d < Dim; ++d) {
-      const auto c = static_cast<std::int64_t>(std::floor(x[d] / h));
+      const double f = std::floor(x[d] / h);
+      const auto c = static_cast<std::int64_t>(std::isnan(f) ? 0.0 : std::clamp(f, -kFar, kFar));
       cells[k * Dim + d] = c;
       lo[d] = std::min(lo[d], c);
       hi[d] = std::max(hi[d], c);
     }
   }
-  std::uint64_t span = 1;
-  for (int d = 0; d < Dim && n > 0; ++d) span *= static_cast<std::uint64_t>(hi[d] - lo[d] + 1);
-  for (std::size_t k = 0; k < n; ++k) {
-    std::uint64_t key = 0;
-    for (int d = 0; d < Dim; ++d)
-      key = key * static_cast<std::uint64_t>(hi[d] - lo[d] + 1) +
+  double span = n > 0 ? 1.0 : 0.0;
+  for (int d = 0; d < Dim && n > 0; ++d) span *= static_cast<double>(hi[d] - lo[d] + 1);
+  auto& order = members_;
+  order.resize(n);
+  if (n > 0 && span <= 4.0 * static_cast<double>(n)) {
+    // Counting sort over the grid of cells (stable: rows stay increasing within a cell).
+    auto& key = coarse_key_;
+    key.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      std::uint64_t c = 0;
+      for (int d = 0; d < Dim; ++d)
+        c = c * static_cast<std::uint64_t>(hi[d] - lo[d] + 1) +
             static_cast<std::uint64_t>(cells[k * Dim + d] - lo[d]);
-    keys[k] = {key, static_cast<std::uint32_t>(k)};
-  }
-  // By cell, then row: a fixed order. A counting sort (stable in the row) when the grid of
-  // cells is not much larger than the rows, std::sort of the (cell, row) pairs otherwise:
-  // the same order either way.
-  if (n > 0 && span <= 4 * n) {
+      key[k] = static_cast<std::uint32_t>(c);
+    }
     auto& count = coarse_count_;
-    count.assign(span + 1, 0);
-    for (const auto& key : keys) ++count[key.first + 1];
-    for (std::size_t c = 0; c < span; ++c) count[c + 1] += count[c];
-    auto& sorted = coarse_sorted_;
-    sorted.resize(n);
-    for (const auto& key : keys) sorted[count[key.first]++] = key;
-    keys.swap(sorted);
+    count.assign(static_cast<std::size_t>(span) + 1, 0);
+    for (std::size_t k = 0; k < n; ++k) ++count[key[k] + 1];
+    for (std::size_t c = 0; c + 1 < count.size(); ++c) count[c + 1] += count[c];
+    for (std::size_t k = 0; k < n; ++k) order[count[key[k]]++] = static_cast<std::int32_t>(k);
   } else {
-    std::sort(keys.begin(), keys.end());
+    // A sparse grid (a few particles far from the rest): sort by (cell, row).
+    for (std::size_t k = 0; k < n; ++k) order[k] = static_cast<std::int32_t>(k);
+    std::sort(order.begin(), order.end(), [&](std::int32_t a, std::int32_t b) {
+      const auto* ca = &cells[static_cast<std::size_t>(a) * Dim];
+      const auto* cb = &cells[static_cast<std::size_t>(b) * Dim];
+      for (int d = 0; d < Dim; ++d)
+        if (ca[d] != cb[d]) return ca[d] < cb[d];
+      return a < b;
+    });
   }
+  auto sameCell = [&](std::int32_t a, std::int32_t b) {
+    return std::equal(&cells[static_cast<std::size_t>(a) * Dim],
+                      &cells[static_cast<std::size_t>(a) * Dim] + Dim,
+                      &cells[static_cast<std::size_t>(b) * Dim]);
+  };
   aggregate_of_.assign(n, -1);
   std::size_t groups = 0;
-  for (std::size_t a = 0; a < n; ++a) {
-    if (a == 0 || keys[a].first != keys[a - 1].first) ++groups;
-    aggregate_of_[keys[a].second] = static_cast<std::int32_t>(groups - 1);
+  for (std::size_t m = 0; m < n; ++m) {
+    if (m == 0 || !sameCell(order[m], order[m - 1])) ++groups;
+    aggregate_of_[static_cast<std::size_t>(order[m])] = static_cast<std::int32_t>(groups - 1);
   }
-  members_.resize(n);
   member_start_.assign(groups + 1, 0);
-  for (std::size_t a = 0; a < n; ++a) {
-    members_[a] = static_cast<std::int32_t>(keys[a].second);
-    ++member_start_[static_cast<std::size_t>(aggregate_of_[keys[a].second]) + 1];
-  }
+  for (std::size_t m = 0; m < n; ++m)
+    ++member_start_[static_cast<std::size_t>(aggregate_of_[static_cast<std::size_t>(order[m])]) +
+                    1];
   for (std::size_t g = 0; g < groups; ++g) member_start_[g + 1] += member_start_[g];
   coarse_.setup(matrix_, aggregate_of_, members_, member_start_);
 }

@@ -99,9 +99,8 @@ class MpsSolver {
   CoarseCorrection coarse_;
   std::vector<std::int32_t> aggregate_of_, members_;
   std::vector<std::uint32_t> member_start_;
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> coarse_keys_, coarse_sorted_;
-  std::vector<std::int64_t> coarse_cells_;
-  std::vector<std::uint32_t> coarse_count_;
+  std::vector<std::int64_t> coarse_cells_;                // cell coordinates per unknown
+  std::vector<std::uint32_t> coarse_key_, coarse_count_;  // counting sort of the aggregates
   void buildCoarse(const Particles<Dim>& p);
   PhaseTimes times_;
 };
