@@ -12,14 +12,14 @@ inline double weight(double r, double re) {
   return (r > 0.0 && r < re) ? re / r - 1.0 : 0.0;
 }
 
-/// The same from r²: the square root is taken only inside the support, which most entries
-/// of a Verlet list (cut at the large radius) are not for the small radius.
 /// The support test 0 < r² < r_e² of weightFromSquared, for passes that must agree with it
 /// on which pairs count (near r_e the weight itself can round to 0 inside the support).
 inline bool inSupport(double r2, double re) {
   return r2 > 0.0 && r2 < re * re;
 }
 
+/// The weight from r²: the square root is taken only inside the support, which most entries
+/// of a Verlet list (cut at the large radius) are not for the small radius.
 inline double weightFromSquared(double r2, double re) {
   return inSupport(r2, re) ? re / std::sqrt(r2) - 1.0 : 0.0;
 }

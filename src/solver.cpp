@@ -54,6 +54,8 @@ MpsSolver<Dim>::MpsSolver(const CaseConfig& config)
                       : config.method.dummy_in_gradient == "zero" ? DummyPressure::zero
                                                                   : DummyPressure::exclude),
       collision_(config.method.collision == "koshizuka"),
+      wall_surface_by_pnd_(config.method.wall_surface == "pnd"),
+      clip_negative_pressure_(config.method.negative_pressure == "clip"),
       nl_(std::max(re_small_, re_large_), config.method.neighbor_skin * config.particles.spacing) {
   for (int d = 0; d < std::min(Dim, 2); ++d) gravity_[d] = config.physics.gravity[d];
   gravity_ramp_ = config.physics.gravity_ramp;
@@ -66,7 +68,7 @@ void MpsSolver<Dim>::initialize(Particles<Dim>& p, double time) {
   nl_.build(p);
   computePnd(p, nl_, re_small_, p.pnd);
   detectFreeSurface(p, nl_, p.pnd, re_small_, small_.pnd0, method_.surface_beta,
-                    method_.surface_delta * l0_, method_.wall_surface == "pnd");
+                    method_.surface_delta * l0_, wall_surface_by_pnd_);
 }
 
 template <int Dim>
@@ -102,7 +104,7 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     PhaseTimer t(times_.pnd_surface);
     computePnd(p, nl_, re_small_, p.pnd);
     info.surface = detectFreeSurface(p, nl_, p.pnd, re_small_, small_.pnd0, method_.surface_beta,
-                                     method_.surface_delta * l0_, method_.wall_surface == "pnd",
+                                     method_.surface_delta * l0_, wall_surface_by_pnd_,
                                      method_.surface_hysteresis, l0_);
   }
   // 5. PPE with the TCPI source (Eq. 6), assembled symmetric positive definite.
@@ -129,10 +131,9 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     info.ppe_iterations = cg.iterations;
     info.ppe_residual = cg.residual;
     info.ppe_converged = cg.converged;
-    const bool clip = method_.negative_pressure == "clip";
     parallelFor(n, [&](std::size_t i) {
       const double value = unknown_of_[i] >= 0 ? x_[unknown_of_[i]] : 0.0;
-      p.pressure[i] = clip ? std::max(value, 0.0) : value;
+      p.pressure[i] = clip_negative_pressure_ ? std::max(value, 0.0) : value;
     });
     setDummyPressure(p);
   }
@@ -301,17 +302,16 @@ void MpsSolver<Dim>::buildCoarse(const Particles<Dim>& p) {
                       &cells[static_cast<std::size_t>(a) * Dim] + Dim,
                       &cells[static_cast<std::size_t>(b) * Dim]);
   };
+  // The rows of an aggregate are consecutive in `order`: each new cell starts one.
   aggregate_of_.assign(n, -1);
-  std::size_t groups = 0;
+  member_start_.clear();
   for (std::size_t m = 0; m < n; ++m) {
-    if (m == 0 || !sameCell(order[m], order[m - 1])) ++groups;
-    aggregate_of_[static_cast<std::size_t>(order[m])] = static_cast<std::int32_t>(groups - 1);
+    if (m == 0 || !sameCell(order[m], order[m - 1]))
+      member_start_.push_back(static_cast<std::uint32_t>(m));
+    aggregate_of_[static_cast<std::size_t>(order[m])] =
+        static_cast<std::int32_t>(member_start_.size() - 1);
   }
-  member_start_.assign(groups + 1, 0);
-  for (std::size_t m = 0; m < n; ++m)
-    ++member_start_[static_cast<std::size_t>(aggregate_of_[static_cast<std::size_t>(order[m])]) +
-                    1];
-  for (std::size_t g = 0; g < groups; ++g) member_start_[g + 1] += member_start_[g];
+  member_start_.push_back(static_cast<std::uint32_t>(n));
   coarse_.setup(matrix_, aggregate_of_, members_, member_start_);
 }
 

@@ -83,6 +83,8 @@ class MpsSolver {
   enum class DummyPressure { exclude, zero, mirror } dummy_pressure_;
   std::vector<std::int32_t> mirror_of_;  // dummy → nearest wall particle of its body
   bool collision_;
+  bool wall_surface_by_pnd_;     // method.wall_surface = "pnd"
+  bool clip_negative_pressure_;  // method.negative_pressure = "clip"
   double dt_ = 0.0;
   double time_ = 0.0;  // simulated time at the start of the next step
   double gravity_ramp_ = 0.0;
