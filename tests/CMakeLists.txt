@@ -180,7 +180,7 @@ foreach(study paper convergence)
            COMMAND greenmps study ${CMAKE_SOURCE_DIR}/studies/${study}.toml --list)
   set_tests_properties(check_study_${study} PROPERTIES LABELS validation)
 endforeach()
-set_tests_properties(check_study_paper PROPERTIES PASS_REGULAR_EXPRESSION "study paper: 20 members")
+set_tests_properties(check_study_paper PROPERTIES PASS_REGULAR_EXPRESSION "study paper: 22 members")
 set_tests_properties(check_study_convergence PROPERTIES PASS_REGULAR_EXPRESSION "study convergence: 6 members")
 # The emitted Slurm array on a real single-node Slurm (Debian's slurmctld, slurmd, munge,
 # started privately by the test); skipped (77) when not root or Slurm is not installed.

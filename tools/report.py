@@ -64,7 +64,8 @@ PROTECTIONS = [("solid", "vertical"), ("solid", "horizontal"), ("grating", "vert
                ("grating", "horizontal")]
 STYLE = {("none", ""): ("k", "-"), ("solid", "vertical"): ("#d62728", "-"),
          ("solid", "horizontal"): ("#ff7f0e", "-"), ("grating", "vertical"): ("#1f77b4", "--"),
-         ("grating", "horizontal"): ("#2ca02c", "--")}
+         ("grating", "horizontal"): ("#2ca02c", "--"),
+         ("none", "other resolution"): ("0.5", ":")}
 
 
 def fail(message):
@@ -258,18 +259,50 @@ def write_csv(path, header, rows):
             w.writerow(["" if c is None else c for c in r])
 
 
-def reference_of(best, run):
-    return best.get((run.event, "none", "", None))
+class References:
+    """The unprotected run each protected member is compared with.
+
+    A reduction compares two runs of one event at one resolution where it can: a member is
+    compared with the complete unprotected run of its own h1/l0 (a grating at 85 with
+    c1-none-085), else with the event's shown reference, and the derived table notes the
+    mismatch. The shown reference of an event (Fig. 3, the "no protection" lines, the C4/C1
+    deck ratio) is the unprotected run at the resolution most of the event's protected
+    members ran at (ties: the finer), so the figures compare like with like where most runs are.
+    A fixed-step run is preferred to a Courant-adapted one at the same resolution.
+    """
+
+    def __init__(self, runs, best):
+        self.by_resolution = {}
+        ordered = sorted((r for r in runs if r.complete and r.protection == "none"),
+                         key=lambda r: r.case.get("time", {}).get("courant_action") == "adapt")
+        for r in ordered:
+            self.by_resolution.setdefault((r.event, r.resolution), r)
+        self.shown = {}
+        for event in sorted({e for e, _ in self.by_resolution}):
+            count = {}
+            for r in best.values():
+                if r.event == event and r.protection != "none":
+                    count[r.resolution] = count.get(r.resolution, 0) + 1
+            pick = max((res for e, res in self.by_resolution if e == event),
+                       key=lambda res: (count.get(res, 0), res or 0))
+            self.shown[event] = self.by_resolution[(event, pick)]
+
+    def of(self, run):
+        """The reference of a member: same event, same resolution where complete."""
+        return self.by_resolution.get((run.event, run.resolution)) or self.shown.get(run.event)
+
+    def of_event(self, event):
+        return self.shown.get(event)
 
 
-def derived_rows(runs, best):
+def derived_rows(runs, refs):
     header = ["run", "event", "protection", "lb [m]", "h1/l0", "status", "I_p [N s/m2]",
               "t_p [s]", "t_f [s]", "I_F wall [N s/m]", "|I_F| protection [N s/m]",
               "V_m [m2]", "t_0 [s]", "peak deck Fy [N/m]", "wall reduction [%]",
               "volume reduction [%]", "note"]
     rows = []
     for r in runs:
-        ref = reference_of(best, r) if r.complete else None
+        ref = refs.of(r) if r.complete else None
         red_wall = red_vol = None
         note = []
         if r.complete and r.protection != "none" and ref is not None:
@@ -303,7 +336,7 @@ def verdict_reduction(ours, paper, run, status="not run"):
     return "not reproduced" + tag, ours
 
 
-def findings(best, runs=()):
+def findings(best, refs, runs=()):
     statuses = {}
     for r in runs:  # why a configuration has no complete run: "failed", "not run", ...
         if r.case or r.status != "not run":
@@ -315,12 +348,14 @@ def findings(best, runs=()):
                               ("mean embarked volume", PAPER_VOLUME_REDUCTION, "Vm")):
         for event, kind, orient, lb, paper in table:
             run = best.get((event, kind, orient, lb))
-            ref = best.get((event, "none", "", None))
+            ref = refs.of(run) if run is not None else None
             ours = None
             if run is not None and ref is not None:
                 ours = rm.reduction(getattr(ref, attr), getattr(run, attr))
             verdict, _ = verdict_reduction(ours, paper, run,
                                            statuses.get((event, kind, orient, lb), "not run"))
+            if run is not None and ref is not None and ref.resolution != run.resolution:
+                verdict += f" (reference at h1/l0 = {ref.resolution})"
             rows.append([f"{event}: {kind} {orient} lb = {lb:.3f} m reduces the {what}",
                          f"{paper} %", "–" if ours is None else f"{ours:.0f} %", verdict])
     # Gratings carry smaller impulses than solid plates (same event, orientation and length).
@@ -340,11 +375,13 @@ def findings(best, runs=()):
             ours = "; ".join(text for _, text in pairs)
         rows.append([f"{event}: gratings carry smaller impulses than solid plates (|I_F| on the "
                      "protection, N s/m)", "grating < solid", ours, verdict])
-    c1, c4 = best.get(("C1", "none", "", None)), best.get(("C4", "none", "", None))
+    c1, c4 = refs.of_event("C1"), refs.of_event("C4")
     if c1 and c4 and c1.deck_peak and c4.deck_peak:
         ratio = c4.deck_peak / c1.deck_peak
         ok = RATIO_RANGE[0] <= ratio <= RATIO_RANGE[1]
         tag = " (under-resolved)" if c1.under_resolved or c4.under_resolved else ""
+        if c1.resolution != c4.resolution:
+            tag += f" (C1 at h1/l0 = {c1.resolution}, C4 at {c4.resolution})"
         rows.append(["C4 deck forces are about 10 times C1's (peak deck_b0 Fy, no protection)",
                      "≈ 10", f"{ratio:.1f}",
                      ("reproduced" if ok else f"not reproduced (outside {RATIO_RANGE[0]:g}–"
@@ -394,11 +431,12 @@ def convergence(runs):
     return header, rows, by_res
 
 
-def plots(out, best, conv, plt):
+def plots(out, best, refs, conv, plt):
     figs = []
 
     def panel_series(ax, runs_styles, probe, column, ylabel, title, marks=(), scale=1.0):
         drawn = False
+        mixed = len({run.resolution for run, _ in runs_styles if run is not None}) > 1
         for run, key in runs_styles:
             if run is None:
                 continue
@@ -406,7 +444,8 @@ def plots(out, best, conv, plt):
             if not t:
                 continue
             colour, ls = STYLE[key]
-            ax.plot(t, [scale * v for v in y], color=colour, ls=ls, lw=0.8, label=run.label)
+            label = run.label + (f" (h1/l0 = {run.resolution})" if mixed else "")
+            ax.plot(t, [scale * v for v in y], color=colour, ls=ls, lw=0.8, label=label)
             drawn = True
         for tm, text in marks:
             ax.axvline(tm, color="0.6", lw=0.6, ls=":")
@@ -425,7 +464,7 @@ def plots(out, best, conv, plt):
     paper_marks = {"C1": [(0.80, "paper 0.80 s"), (1.05, "paper 1.05 s")],
                    "C4": [(0.55, "paper MPS 0.55 s"), (0.65, "experiment 0.65 s")]}
     for col, event in enumerate(("C1", "C4")):
-        ref = best.get((event, "none", "", None))
+        ref = refs.of_event(event)
         panel_series(axes[0][col], [(ref, ("none", ""))], "wave_wp0", "eta [m]", "η at WP0 [m]",
                      f"({'ab'[col]}) {event}: wave elevation at WP0")
         panel_series(axes[1][col], [(ref, ("none", ""))], "deck_b0", "Fy [N/m]",
@@ -444,9 +483,14 @@ def plots(out, best, conv, plt):
         fig, axes = plt.subplots(2, 2, figsize=(10, 6.5))
         for row, event in enumerate(("C1", "C4")):
             for col, lb in enumerate((0.040, 0.075)):
-                members = [] if probe == "protection" else [
-                    (best.get((event, "none", "", None)), ("none", ""))]
-                members += [(best.get((event, k, o, lb)), (k, o)) for k, o in PROTECTIONS]
+                protected = [(best.get((event, k, o, lb)), (k, o)) for k, o in PROTECTIONS]
+                members = []
+                if probe != "protection":  # the references of this panel's members
+                    for ref in [refs.of_event(event)] + [refs.of(m) for m, _ in protected if m]:
+                        if ref is not None and ref not in [m for m, _ in members]:
+                            members.append((ref, ("none", "") if not members
+                                            else ("none", "other resolution")))
+                members += protected
                 panel_series(axes[row][col], members, probe, column, ylabel,
                              f"({'abcd'[2 * row + col]}) {event}, lb = {lb:.3f} m")
         fig.tight_layout()
@@ -463,7 +507,7 @@ def plots(out, best, conv, plt):
                 ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", color=colour,
                         ls=ls, label=f"{k} {o}")
                 drawn = True
-        ref = best.get((event, "none", "", None))
+        ref = refs.of_event(event)
         if show_none and ref is not None and getattr(ref, attr) is not None:
             ax.axhline(getattr(ref, attr), color="k", lw=0.8, ls=":", label="no protection")
             drawn = True
@@ -492,7 +536,8 @@ def plots(out, best, conv, plt):
             (PAPER_VOLUME_REDUCTION, "Vm", "reduction of V_m (C1, lb = 0.075 m)"))):
         names, paper, ours = [], [], []
         for event, kind, orient, lb, value in table:
-            run, ref = best.get((event, kind, orient, lb)), best.get((event, "none", "", None))
+            run = best.get((event, kind, orient, lb))
+            ref = refs.of(run) if run is not None else None
             names.append(f"{event} {kind[0].upper()}{orient[0].upper()} {lb * 1000:.0f}")
             paper.append(value)
             r = rm.reduction(getattr(ref, attr), getattr(run, attr)) if run and ref else None
@@ -580,12 +625,13 @@ def main():
              "(python3-matplotlib, scripts/install-deps.sh)")
 
     best = primary_runs(runs)
-    header, rows = derived_rows(runs, best)
+    refs = References(runs, best)
+    header, rows = derived_rows(runs, refs)
     write_csv(os.path.join(out, "derived.csv"), header, rows)
     derived_md = md_table(header, rows)
     with open(os.path.join(out, "derived.md"), "w") as f:
         f.write(derived_md)
-    fh, frows = findings(best, runs)
+    fh, frows = findings(best, refs, runs)
     findings_md = md_table(fh, frows)
     with open(os.path.join(out, "findings.md"), "w") as f:
         f.write(findings_md)
@@ -596,7 +642,7 @@ def main():
         conv_md = md_table(conv[0], conv[1])
         with open(os.path.join(out, "convergence.md"), "w") as f:
             f.write(conv_md)
-    figures = plots(out, best, conv, plt)
+    figures = plots(out, best, refs, conv, plt)
 
     complete = sum(1 for r in runs if r.complete)
     lines = ["# greenmps study report", ""]

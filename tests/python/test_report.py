@@ -130,5 +130,42 @@ class Verdicts(unittest.TestCase):
         self.assertEqual(doc["green_water"]["h0"], 0.3)  # the base is not modified
 
 
+class ReferenceChoice(unittest.TestCase):
+    """Which unprotected run a member is compared with (report.References)."""
+
+    class FakeRun:
+        def __init__(self, event, protection, resolution, adapt=False, complete=True):
+            self.event, self.protection, self.resolution = event, protection, resolution
+            self.orientation = "vertical" if protection != "none" else ""
+            self.length = 0.04 if protection != "none" else None
+            self.complete = complete
+            self.case = {"time": {"courant_action": "adapt"}} if adapt else {}
+
+    def test_same_resolution_first_then_the_shown_one(self):
+        none32, none85 = self.FakeRun("C1", "none", 32), self.FakeRun("C1", "none", 85)
+        solids = [self.FakeRun("C1", "solid", 32) for _ in range(4)]
+        grating85, grating64 = self.FakeRun("C1", "grating", 85), self.FakeRun("C1", "grating", 64)
+        runs = [none85, none32, grating85, grating64] + solids
+        best = {k: r for k, r in enumerate(runs)}
+        refs = report.References(runs, best)
+        # Four solids at 32 against one grating at 85: the figures show the 32 reference.
+        self.assertIs(refs.of_event("C1"), none32)
+        self.assertIs(refs.of(grating85), none85)   # its own resolution
+        self.assertIs(refs.of(solids[0]), none32)
+        self.assertIs(refs.of(grating64), none32)   # none at 64: the shown one
+        self.assertIsNone(refs.of_event("C4"))
+
+    def test_ties_go_to_the_finer_and_fixed_step_is_preferred(self):
+        a32, a85 = self.FakeRun("C4", "none", 32), self.FakeRun("C4", "none", 85)
+        adapt85 = self.FakeRun("C4", "none", 85, adapt=True)
+        incomplete = self.FakeRun("C4", "none", 128, complete=False)
+        p32, p85 = self.FakeRun("C4", "solid", 32), self.FakeRun("C4", "grating", 85)
+        runs = [adapt85, a32, a85, incomplete, p32, p85]
+        refs = report.References(runs, {k: r for k, r in enumerate(runs)})
+        self.assertIs(refs.of_event("C4"), a85)    # one member each: the finer
+        self.assertIs(refs.of(p85), a85)           # not the adapted one
+        self.assertIs(refs.of(p32), a32)
+
+
 if __name__ == "__main__":
     unittest.main()
