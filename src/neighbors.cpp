@@ -170,6 +170,28 @@ void NeighborList<Dim>::build(const Particles<Dim>& particles) {
         });
     mergeRuns(row, ends.data(), runs);
   });
+  if (inner_cutoff_ > 0.0) {
+    // The inner rows: the full rows filtered by |r| < inner cutoff + skin (build positions),
+    // so in the same increasing order.
+    const double h_inner = inner_cutoff_ + skin_;
+    const double h_inner2 = h_inner * h_inner;
+    auto inner = [&](std::size_t i, std::int32_t j) {
+      return (x[j] - x[i]).squaredNorm() < h_inner2;
+    };
+    inner_start_.assign(n + 1, 0);
+    parallelFor(n, [&](std::size_t i) {
+      std::uint32_t count = 0;
+      for (const auto* j = begin(i); j != end(i); ++j) count += inner(i, *j) ? 1u : 0u;
+      inner_start_[i + 1] = count;
+    });
+    for (std::size_t i = 0; i < n; ++i) inner_start_[i + 1] += inner_start_[i];
+    inner_index_.resize(inner_start_[n]);
+    parallelFor(n, [&](std::size_t i) {
+      std::int32_t* out = inner_index_.data() + inner_start_[i];
+      for (const auto* j = begin(i); j != end(i); ++j)
+        if (inner(i, *j)) *out++ = *j;
+    });
+  }
 }
 
 template class NeighborList<2>;

@@ -1,5 +1,6 @@
 // Cell-list neighbour search producing Verlet lists (cut-off r_list = r_e,large + skin),
-// rebuilt only when some particle has moved more than skin / 2 since the last build.
+// rebuilt only when some particle has moved more than skin / 2 since the last build, and
+// optionally a second, inner list (r_e,small + skin) for the small-radius operators.
 #pragma once
 
 #include <cstdint>
@@ -9,11 +10,25 @@
 
 namespace greenmps {
 
+/// Compressed rows of neighbour indices: row i is [begin(i), end(i)).
+struct NeighborRows {
+  const std::uint32_t* start = nullptr;
+  const std::int32_t* index = nullptr;
+  const std::int32_t* begin(std::size_t i) const { return index + start[i]; }
+  const std::int32_t* end(std::size_t i) const { return index + start[i + 1]; }
+};
+
 template <int Dim>
 class NeighborList {
  public:
-  /// `cutoff` is the largest operator radius; `skin` the extra margin [m].
-  NeighborList(double cutoff, double skin) : cutoff_(cutoff), skin_(skin) {}
+  /// `cutoff` is the largest operator radius; `skin` the extra margin [m]. With
+  /// 0 < inner_cutoff < cutoff the build also keeps, per row, the neighbours closer than
+  /// inner_cutoff + skin (same order), which within() hands to operators of that radius:
+  /// r_e,small = 2.1 l0 needs ~18 of the ~58 entries of an r_e,large = 4 l0 row.
+  NeighborList(double cutoff, double skin, double inner_cutoff = 0.0)
+      : cutoff_(cutoff),
+        skin_(skin),
+        inner_cutoff_(inner_cutoff > 0.0 && inner_cutoff < cutoff ? inner_cutoff : 0.0) {}
 
   /// Rebuilds if needed for the current positions; returns true when it rebuilt.
   /// Rows are built for fluid and wall particles; dummy particles get empty rows (they
@@ -28,15 +43,29 @@ class NeighborList {
   const std::int32_t* end(std::size_t i) const { return index_.data() + start_[i + 1]; }
   std::size_t rowSize(std::size_t i) const { return start_[i + 1] - start_[i]; }
   std::size_t entries() const { return index_.size(); }
+  /// Rows holding every pair closer than `radius` (≤ cutoff) at the current positions, in
+  /// increasing index order: the inner list when radius ≤ inner cutoff, else the full one.
+  /// Both hold all such pairs for the same reason (no particle moved skin/2 since the build),
+  /// and an operator whose terms vanish beyond `radius` gets the same sum, bit for bit, from
+  /// either.
+  NeighborRows within(double radius) const {
+    if (inner_cutoff_ > 0.0 && radius <= inner_cutoff_)
+      return {inner_start_.data(), inner_index_.data()};
+    return {start_.data(), index_.data()};
+  }
+  std::size_t innerEntries() const { return inner_index_.size(); }
   long builds() const { return builds_; }
   double listRadius() const { return cutoff_ + skin_; }
 
  private:
   double cutoff_;
   double skin_;
+  double inner_cutoff_;  // 0: no inner list
   long builds_ = 0;
   std::vector<std::uint32_t> start_;
   std::vector<std::int32_t> index_;
+  std::vector<std::uint32_t> inner_start_;
+  std::vector<std::int32_t> inner_index_;
   std::vector<Vec<Dim>> built_at_;
   // Cell list scratch.
   std::vector<std::uint32_t> cell_start_;

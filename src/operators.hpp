@@ -17,9 +17,10 @@ template <int Dim>
 void computePnd(const Particles<Dim>& p, const NeighborList<Dim>& nl, double re,
                 std::vector<double>& pnd) {
   pnd.resize(p.size());
+  const NeighborRows rows = nl.within(re);
   parallelFor(p.size(), [&](std::size_t i) {
     double s = 0.0;
-    for (const auto* j = nl.begin(i); j != nl.end(i); ++j)
+    for (const auto* j = rows.begin(i); j != rows.end(i); ++j)
       s += weightFromSquared((p.position[*j] - p.position[i]).squaredNorm(), re);
     pnd[i] = s;
   });
@@ -35,6 +36,7 @@ std::size_t detectFreeSurface(Particles<Dim>& p, const NeighborList<Dim>& nl,
                               const std::vector<double>& pnd, double re, double pnd0, double beta,
                               double delta_l0, bool wall_by_pnd = false, double hysteresis = 0.0,
                               double l0 = 0.0) {
+  const NeighborRows rows = nl.within(re);
   parallelFor(p.size(), [&](std::size_t i) {
     std::uint8_t s = 0;
     const bool was = hysteresis > 0.0 && p.surface[i] != 0;
@@ -46,7 +48,7 @@ std::size_t detectFreeSurface(Particles<Dim>& p, const NeighborList<Dim>& nl,
       Vec<Dim> centroid = Vec<Dim>::Zero();
       double sum_w = 0.0;
       int count = 0;
-      for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
+      for (const auto* j = rows.begin(i); j != rows.end(i); ++j) {
         const Vec<Dim> r = p.position[*j] - p.position[i];
         const double w = weightFromSquared(r.squaredNorm(), re);
         if (w <= 0.0) continue;
@@ -70,7 +72,8 @@ double centroidDeviation(const Particles<Dim>& p, const NeighborList<Dim>& nl, s
                          double re) {
   Vec<Dim> centroid = Vec<Dim>::Zero();
   double sum_w = 0.0;
-  for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
+  const NeighborRows rows = nl.within(re);
+  for (const auto* j = rows.begin(i); j != rows.end(i); ++j) {
     const Vec<Dim> r = p.position[*j] - p.position[i];
     const double w = weightFromSquared(r.squaredNorm(), re);
     centroid += w * r;
@@ -87,10 +90,11 @@ void laplacianVector(const Particles<Dim>& p, const NeighborList<Dim>& nl,
                      std::vector<Vec<Dim>>& out) {
   const double c = 2.0 * Dim / (lambda0 * pnd0);
   out.resize(p.size());
+  const NeighborRows rows = nl.within(re);
   parallelFor(p.size(), [&](std::size_t i) {
     Vec<Dim> s = Vec<Dim>::Zero();
     if (p.kind[i] == Kind::fluid) {
-      for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
+      for (const auto* j = rows.begin(i); j != rows.end(i); ++j) {
         const double w = weightFromSquared((p.position[*j] - p.position[i]).squaredNorm(), re);
         s += w * (phi[*j] - phi[i]);
       }
@@ -104,7 +108,8 @@ template <int Dim>
 double divergenceAt(const Particles<Dim>& p, const NeighborList<Dim>& nl,
                     const std::vector<Vec<Dim>>& u, std::size_t i, double re, double pnd0) {
   double s = 0.0;
-  for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
+  const NeighborRows rows = nl.within(re);
+  for (const auto* j = rows.begin(i); j != rows.end(i); ++j) {
     const Vec<Dim> r = p.position[*j] - p.position[i];
     const double r2 = r.squaredNorm();
     const double w = weightFromSquared(r2, re);
@@ -119,7 +124,8 @@ template <int Dim>
 Vec<Dim> gradientAt(const Particles<Dim>& p, const NeighborList<Dim>& nl,
                     const std::vector<double>& phi, std::size_t i, double re, double pnd0) {
   Vec<Dim> s = Vec<Dim>::Zero();
-  for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
+  const NeighborRows rows = nl.within(re);
+  for (const auto* j = rows.begin(i); j != rows.end(i); ++j) {
     const Vec<Dim> r = p.position[*j] - p.position[i];
     const double r2 = r.squaredNorm();
     const double w = weightFromSquared(r2, re);
@@ -134,7 +140,8 @@ double laplacianAt(const Particles<Dim>& p, const NeighborList<Dim>& nl,
                    const std::vector<double>& phi, std::size_t i, double re, double lambda0,
                    double pnd0) {
   double s = 0.0;
-  for (const auto* j = nl.begin(i); j != nl.end(i); ++j)
+  const NeighborRows rows = nl.within(re);
+  for (const auto* j = rows.begin(i); j != rows.end(i); ++j)
     s += weightFromSquared((p.position[*j] - p.position[i]).squaredNorm(), re) * (phi[*j] - phi[i]);
   return 2.0 * Dim / (lambda0 * pnd0) * s;
 }

@@ -56,7 +56,8 @@ MpsSolver<Dim>::MpsSolver(const CaseConfig& config)
       collision_(config.method.collision == "koshizuka"),
       wall_surface_by_pnd_(config.method.wall_surface == "pnd"),
       clip_negative_pressure_(config.method.negative_pressure == "clip"),
-      nl_(std::max(re_small_, re_large_), config.method.neighbor_skin * config.particles.spacing) {
+      nl_(std::max(re_small_, re_large_), config.method.neighbor_skin * config.particles.spacing,
+          std::min(re_small_, re_large_)) {
   for (int d = 0; d < std::min(Dim, 2); ++d) gravity_[d] = config.physics.gravity[d];
   gravity_ramp_ = config.physics.gravity_ramp;
 }
@@ -203,6 +204,7 @@ void MpsSolver<Dim>::pressureGradient(const Particles<Dim>& p) {
   const double c = Dim / small_.pnd0;
   const double re = re_small_;
   grad_p_.resize(p.size());
+  const NeighborRows rows = nl_.within(re);
   parallelFor(p.size(), [&](std::size_t i) {
     Vec<Dim> g = Vec<Dim>::Zero();
     if (p.kind[i] == Kind::fluid) {
@@ -211,11 +213,11 @@ void MpsSolver<Dim>::pressureGradient(const Particles<Dim>& p) {
       };
       double p_ref = p.pressure[i];
       if (gradient_ == GradientVariant::min) {
-        for (const auto* j = nl_.begin(i); j != nl_.end(i); ++j)
+        for (const auto* j = rows.begin(i); j != rows.end(i); ++j)
           if (counts(*j) && (p.position[*j] - p.position[i]).squaredNorm() < re * re)
             p_ref = std::min(p_ref, p.pressure[*j]);
       }
-      for (const auto* j = nl_.begin(i); j != nl_.end(i); ++j) {
+      for (const auto* j = rows.begin(i); j != rows.end(i); ++j) {
         if (!counts(*j)) continue;
         const Vec<Dim> r = p.position[*j] - p.position[i];
         const double r2 = r.squaredNorm();
@@ -379,10 +381,11 @@ void MpsSolver<Dim>::collide(Particles<Dim>& p, double dt) {
   const double dc = method_.collision_distance * l0_;
   const double e = method_.collision_restitution;
   work_vec_ = p.velocity;
+  const NeighborRows rows = nl_.within(dc);
   parallelFor(p.size(), [&](std::size_t i) {
     if (p.kind[i] != Kind::fluid) return;
     Vec<Dim> u = p.velocity[i];
-    for (const auto* j = nl_.begin(i); j != nl_.end(i); ++j) {
+    for (const auto* j = rows.begin(i); j != rows.end(i); ++j) {
       const Vec<Dim> r = p.position[*j] - p.position[i];
       const double r2 = r.squaredNorm();
       if (r2 >= dc * dc || r2 == 0.0) continue;

@@ -57,14 +57,20 @@ std::set<std::pair<int, int>> listPairs(const Particles<Dim>& p, const NeighborL
     for (const auto* j = nl.begin(i); j != nl.end(i); ++j) s.insert({static_cast<int>(i), *j});
   return s;
 }
-}  // namespace
 
-TEST(Neighbours, RandomPointsEqualBruteForce) {
-  std::mt19937 rng(42);
+/// 1500 random points in 1 m x 0.5 m, every seventh a dummy (no row of its own).
+Particles<2> randomPoints(unsigned seed) {
+  std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   Particles<2> p;
   for (int k = 0; k < 1500; ++k)
     p.add(Vec<2>(u(rng), 0.5 * u(rng)), k % 7 == 0 ? Kind::dummy : Kind::fluid, -1);
+  return p;
+}
+}  // namespace
+
+TEST(Neighbours, RandomPointsEqualBruteForce) {
+  const Particles<2> p = randomPoints(42);
   NeighborList<2> nl(0.04, 0.01);
   nl.build(p);
   EXPECT_EQ(listPairs(p, nl), bruteForcePairs(p, 0.05));
@@ -73,6 +79,43 @@ TEST(Neighbours, RandomPointsEqualBruteForce) {
   for (std::size_t i = 0; i < p.size(); ++i)
     EXPECT_EQ(std::adjacent_find(nl.begin(i), nl.end(i), std::greater_equal<>()), nl.end(i))
         << "row " << i;
+}
+
+// The inner list of the small-radius operators: every pair closer than inner cut-off + skin,
+// in the full list's increasing order; within() hands it out only for radii it covers.
+TEST(Neighbours, InnerRowsEqualBruteForceAndAreChosenByRadius) {
+  Particles<2> p = randomPoints(44);
+  std::mt19937 rng(45);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  NeighborList<2> nl(0.04, 0.01, 0.021);
+  nl.build(p);
+  const NeighborRows inner = nl.within(0.021);
+  std::set<std::pair<int, int>> pairs;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    for (const auto* j = inner.begin(i); j != inner.end(i); ++j)
+      pairs.insert({static_cast<int>(i), *j});
+    EXPECT_EQ(std::adjacent_find(inner.begin(i), inner.end(i), std::greater_equal<>()),
+              inner.end(i))
+        << "row " << i;
+  }
+  EXPECT_EQ(pairs, bruteForcePairs(p, 0.031));  // inner cut-off + skin
+  EXPECT_EQ(nl.innerEntries(), pairs.size());
+  EXPECT_EQ(nl.within(0.015).index, inner.index);   // a smaller radius: still inner
+  EXPECT_NE(nl.within(0.0211).index, inner.index);  // beyond it: the full list
+  EXPECT_EQ(nl.within(0.04).begin(5), nl.begin(5));
+  // After moving every particle by less than skin/2 (no rebuild), every pair now closer than
+  // the inner cut-off is still in the inner rows.
+  for (std::size_t i = 0; i < p.size(); ++i) p.position[i] += Vec<2>(0.0049 * u(rng), 0.0);
+  EXPECT_FALSE(nl.update(p));
+  for (const auto& [i, j] : bruteForcePairs(p, 0.021))
+    EXPECT_TRUE(std::binary_search(inner.begin(i), inner.end(i), j)) << i << " " << j;
+  // A small-radius operator gives the same sums, bit for bit, over either list.
+  NeighborList<2> full(0.04, 0.01);
+  full.build(p);
+  std::vector<double> pnd_inner, pnd_full;
+  computePnd(p, nl, 0.021, pnd_inner);
+  computePnd(p, full, 0.021, pnd_full);
+  EXPECT_EQ(pnd_inner, pnd_full);
 }
 
 // 3D: up to 27 cells, so up to 27 runs to merge per row.
