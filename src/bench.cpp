@@ -3,6 +3,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -64,6 +65,27 @@ double triadBandwidth() {
 
 }  // namespace
 
+std::vector<double> windowMedians(const std::vector<double>& values, int windows) {
+  std::vector<double> out;
+  const std::size_t n = values.size();
+  if (windows <= 0 || n < static_cast<std::size_t>(windows)) return out;
+  for (int w = 0; w < windows; ++w) {
+    const std::size_t lo = n * static_cast<std::size_t>(w) / static_cast<std::size_t>(windows);
+    const std::size_t hi = n * static_cast<std::size_t>(w + 1) / static_cast<std::size_t>(windows);
+    std::vector<double> part(values.begin() + static_cast<std::ptrdiff_t>(lo),
+                             values.begin() + static_cast<std::ptrdiff_t>(hi));
+    const std::size_t m = part.size() / 2;
+    std::nth_element(part.begin(), part.begin() + static_cast<std::ptrdiff_t>(m), part.end());
+    double median = part[m];
+    if (part.size() % 2 == 0) {
+      median = 0.5 * (median + *std::max_element(part.begin(),
+                                                 part.begin() + static_cast<std::ptrdiff_t>(m)));
+    }
+    out.push_back(median);
+  }
+  return out;
+}
+
 int runBench(const BenchOptions& o) {
   // The results file is opened before any compute, so a bad path costs nothing.
   std::ofstream json_out(o.json_path);
@@ -98,9 +120,15 @@ int runBench(const BenchOptions& o) {
   double probe_time = 0.0;
   double solve_bytes = 0.0;
   const int sample_every = std::max(1, static_cast<int>(config.time.output_interval / dt + 0.5));
+  std::vector<double> step_seconds(static_cast<std::size_t>(o.steps));
+  std::vector<int> step_iterations(step_seconds.size()), step_rebuilds(step_seconds.size());
   const double t0 = omp_get_wtime();
   for (int s = 1; s <= o.steps; ++s) {
+    const double ts = omp_get_wtime();
     const StepInfo info = solver.step(p, dt);
+    step_seconds[static_cast<std::size_t>(s - 1)] = omp_get_wtime() - ts;
+    step_iterations[static_cast<std::size_t>(s - 1)] = info.ppe_iterations;
+    step_rebuilds[static_cast<std::size_t>(s - 1)] = info.neighbours_rebuilt ? 1 : 0;
     iterations += info.ppe_iterations;
     max_iterations = std::max(max_iterations, info.ppe_iterations);
     // Bytes a Jacobi-PCG iteration streams: CSR (4-byte float value + 4-byte column per
@@ -158,6 +186,32 @@ int runBench(const BenchOptions& o) {
   std::printf("peak memory: %.0f MB, %.0f bytes per particle\n", memory / 1e6, memory / n);
   std::printf("solve bandwidth: %.2f GB/s; triad bandwidth %.2f GB/s; roofline ratio %.2f\n",
               solve_bandwidth / 1e9, bandwidth / 1e9, solve_bandwidth / bandwidth);
+  // Growth of the step time over the run: the median step time of each tenth of the steps
+  // (medians: a noisy machine's outliers do not move them), and the last tenth's over the
+  // first's. Over a 2 s run this says whether the step gets dearer as the flow develops.
+  const std::vector<double> tenths = windowMedians(step_seconds, 10);
+  std::vector<double> tenth_iterations;
+  std::vector<long> tenth_rebuilds;
+  if (!tenths.empty()) {
+    std::printf("step time by tenth of the run (median, ms, %.3g s simulated):", o.steps * dt);
+    for (double t : tenths) std::printf(" %.2f", 1e3 * t);
+    std::printf("; last/first %.2f\n", tenths.back() / tenths.front());
+    // What the step does in each tenth: CG iterations (mean) and neighbour-list rebuilds.
+    std::printf("  CG iterations (mean) and list rebuilds by tenth:");
+    for (int w = 0; w < 10; ++w) {
+      const std::size_t lo = step_seconds.size() * static_cast<std::size_t>(w) / 10;
+      const std::size_t hi = step_seconds.size() * static_cast<std::size_t>(w + 1) / 10;
+      long it = 0, rebuilds = 0;
+      for (std::size_t k = lo; k < hi; ++k) {
+        it += step_iterations[k];
+        rebuilds += step_rebuilds[k];
+      }
+      std::printf(" %.1f/%ld", static_cast<double>(it) / static_cast<double>(hi - lo), rebuilds);
+      tenth_iterations.push_back(static_cast<double>(it) / static_cast<double>(hi - lo));
+      tenth_rebuilds.push_back(rebuilds);
+    }
+    std::printf("\n");
+  }
   std::printf("throughput: %.0f particle-steps/s\n", throughput);
 
   nlohmann::json j;
@@ -179,6 +233,12 @@ int runBench(const BenchOptions& o) {
   j["solve_bandwidth"] = solve_bandwidth;
   j["roofline_ratio"] = solve_bandwidth / bandwidth;
   for (const auto& r : rows) j["phases"][r.name] = r.seconds;
+  if (!tenths.empty()) {
+    j["step_seconds_median_by_tenth"] = tenths;
+    j["step_time_growth"] = tenths.back() / tenths.front();
+    j["cg_iterations_mean_by_tenth"] = tenth_iterations;
+    j["neighbour_rebuilds_by_tenth"] = tenth_rebuilds;
+  }
   json_out << j.dump(2) << "\n";
   json_out.close();
   if (!json_out) {

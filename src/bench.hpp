@@ -20,6 +20,10 @@ struct BenchOptions {
 /// and writes the results to options.json_path. Returns 0 on success.
 int runBench(const BenchOptions& options);
 
+/// Median of each of `windows` consecutive, near-equal slices of `values` (empty when there
+/// are fewer values than windows): the bench's step time by tenth of the run.
+std::vector<double> windowMedians(const std::vector<double>& values, int windows);
+
 /// The paper's time step for a resolution h1/l0 (Table 3; SPEC §5); between rows, the step
 /// of the next finer row.
 double paperTimeStep(int resolution);

@@ -15,14 +15,48 @@ bool NeighborList<Dim>::update(const Particles<Dim>& particles) {
   const std::size_t n = particles.size();
   bool stale = built_at_.size() != n;
   if (!stale) {
-    const double limit2 = 0.25 * skin_ * skin_;
-    const double moved2 = parallelMax(n, 0.0, [&](std::size_t i) {
-      return (particles.position[i] - built_at_[i]).squaredNorm();
-    });
-    stale = moved2 >= limit2;
+    const auto [d1, d2] = twoLargestDisplacements(particles);
+    stale = !(d1 + d2 < skin_);  // NaN: rebuild
   }
   if (stale) build(particles);
   return stale;
+}
+
+template <int Dim>
+std::array<double, 2> NeighborList<Dim>::twoLargestDisplacements(
+    const Particles<Dim>& particles) const {
+  // A pair missing from the lists was at least h = cutoff + skin apart at the build; after
+  // displacements d_i and d_j it is at least h − d_i − d_j apart, so the lists stay complete
+  // while the two largest displacements (of distinct particles) sum to less than the skin.
+  // This is the textbook "max displacement < skin/2" made exact for the pair: one fast
+  // spray particle alone no longer forces a rebuild at half the skin.
+  constexpr std::size_t kBlock = 4096;
+  const std::size_t n = particles.size();
+  const std::size_t blocks = (n + kBlock - 1) / kBlock;
+  thread_local std::vector<std::array<double, 2>> part;
+  part.assign(blocks, {0.0, 0.0});
+  auto top2 = [](std::array<double, 2>& t, double d) {
+    if (d > t[0] || std::isnan(d)) {
+      t[1] = t[0];
+      t[0] = std::isnan(d) ? std::numeric_limits<double>::infinity() : d;
+    } else if (d > t[1]) {
+      t[1] = d;
+    }
+  };
+  auto* out = part.data();
+  parallelFor(blocks, [&](std::size_t b) {
+    std::array<double, 2> t{0.0, 0.0};
+    const std::size_t end = std::min(n, (b + 1) * kBlock);
+    for (std::size_t i = b * kBlock; i < end; ++i)
+      top2(t, (particles.position[i] - built_at_[i]).squaredNorm());
+    out[b] = t;
+  });
+  std::array<double, 2> t{0.0, 0.0};
+  for (const auto& q : part) {
+    top2(t, q[0]);
+    top2(t, q[1]);
+  }
+  return {std::sqrt(t[0]), std::sqrt(t[1])};
 }
 
 namespace {

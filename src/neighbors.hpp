@@ -1,8 +1,9 @@
 // Cell-list neighbour search producing Verlet lists (cut-off r_list = r_e,large + skin),
-// rebuilt only when some particle has moved more than skin / 2 since the last build, and
+// rebuilt only when the two largest displacements since the last build sum to the skin, and
 // optionally a second, inner list (r_e,small + skin) for the small-radius operators.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -30,7 +31,8 @@ class NeighborList {
         skin_(skin),
         inner_cutoff_(inner_cutoff > 0.0 && inner_cutoff < cutoff ? inner_cutoff : 0.0) {}
 
-  /// Rebuilds if needed for the current positions; returns true when it rebuilt.
+  /// Rebuilds if needed for the current positions (when the two largest displacements since
+  /// the last build sum to the skin or more); returns true when it rebuilt.
   /// Rows are built for fluid and wall particles; dummy particles get empty rows (they
   /// need no operator of their own) but appear as neighbours of the others.
   bool update(const Particles<Dim>& particles);
@@ -58,6 +60,8 @@ class NeighborList {
   double listRadius() const { return cutoff_ + skin_; }
 
  private:
+  std::array<double, 2> twoLargestDisplacements(const Particles<Dim>& particles) const;
+
   double cutoff_;
   double skin_;
   double inner_cutoff_;  // 0: no inner list

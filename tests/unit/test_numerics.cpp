@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <random>
 #include <set>
 
@@ -172,15 +173,54 @@ TEST(Neighbours, FarFlungParticlesDoNotBlowUpTheGrid) {
         << "row " << i;
 }
 
-TEST(Neighbours, RebuildsOnlyPastHalfSkin) {
+TEST(Neighbours, RebuildsWhenTheTwoLargestDisplacementsReachTheSkin) {
   Particles<2> p = test::fluidBlock(10, 10, 0.01);
   NeighborList<2> nl(0.04, 0.004);
   EXPECT_TRUE(nl.update(p));
-  p.position[3][0] += 0.0019;  // < skin/2
+  p.position[3][0] += 0.0035;  // one particle alone, 0.0035 < skin: no pair can be missed
   EXPECT_FALSE(nl.update(p));
-  p.position[3][0] += 0.0002;  // now 0.0021 > skin/2
+  p.position[57][1] -= 0.0004;  // the two largest now sum to 0.0039 < skin
+  EXPECT_FALSE(nl.update(p));
+  p.position[60][1] += 0.0006;  // 0.0035 + 0.0006 >= skin
   EXPECT_TRUE(nl.update(p));
   EXPECT_EQ(nl.builds(), 2);
+  p.position[3][0] = std::numeric_limits<double>::quiet_NaN();  // a NaN always rebuilds
+  EXPECT_TRUE(nl.update(p));
+}
+
+// The lists stay exact under the relaxed criterion: random displacements that keep the two
+// largest below the skin, then the list (not rebuilt) against brute force at the cut-off.
+TEST(Neighbours, ListsStayCompleteWithoutRebuild) {
+  Particles<2> p = randomPoints(46);
+  // A pair just outside the list radius (0.05) at the build, far from the random points.
+  p.add(Vec<2>(2.0, 2.0), Kind::fluid, -1);
+  p.add(Vec<2>(2.0501, 2.0), Kind::fluid, -1);
+  const std::size_t a = p.size() - 2, b = p.size() - 1;
+  NeighborList<2> nl(0.04, 0.01);
+  nl.build(p);
+  const std::vector<Vec<2>> x0 = p.position;
+  std::mt19937 rng(47);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (std::size_t i = 0; i < a; ++i)
+    if (p.kind[i] != Kind::dummy) p.position[i] += Vec<2>(0.0012 * u(rng), 0.0012 * u(rng));
+  p.position[10] = x0[10] + Vec<2>(0.0079, 0.0);  // a fast one: 0.0079 + <= 0.0017 < 0.01
+  ASSERT_FALSE(nl.update(p));
+  // The pair closes in by 0.0049 each (0.0098 < skin): 0.0403 apart, still beyond the cut-off.
+  p.position[10] = x0[10];
+  p.position[a] = x0[a] + Vec<2>(0.0049, 0.0);
+  p.position[b] = x0[b] - Vec<2>(0.0049, 0.0);
+  ASSERT_FALSE(nl.update(p));
+  EXPECT_GT((p.position[b] - p.position[a]).norm(), 0.04);
+  std::set<std::pair<int, int>> in_list;
+  for (const auto& pair : listPairs(p, nl)) in_list.insert(pair);
+  for (const auto& pair : bruteForcePairs(p, 0.04))
+    EXPECT_TRUE(in_list.count(pair)) << pair.first << " " << pair.second;
+  // By 0.0051 each (0.0102 >= skin) they would be 0.0399 apart, inside the cut-off and
+  // missing from the old lists: the update must rebuild, and then lists them.
+  p.position[a] = x0[a] + Vec<2>(0.0051, 0.0);
+  p.position[b] = x0[b] - Vec<2>(0.0051, 0.0);
+  EXPECT_TRUE(nl.update(p));
+  EXPECT_TRUE(std::binary_search(nl.begin(a), nl.end(a), static_cast<std::int32_t>(b)));
 }
 
 namespace {
