@@ -12,6 +12,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "case_loader.hpp"
@@ -63,6 +64,11 @@ double triadBandwidth() {
   return best;
 }
 
+/// [first, last) of slice w of n values cut into `windows` near-equal consecutive slices.
+std::pair<std::size_t, std::size_t> slice(std::size_t n, int w, int windows) {
+  const auto parts = static_cast<std::size_t>(windows);
+  return {n * static_cast<std::size_t>(w) / parts, n * static_cast<std::size_t>(w + 1) / parts};
+}
 }  // namespace
 
 std::vector<double> windowMedians(const std::vector<double>& values, int windows) {
@@ -70,8 +76,7 @@ std::vector<double> windowMedians(const std::vector<double>& values, int windows
   const std::size_t n = values.size();
   if (windows <= 0 || n < static_cast<std::size_t>(windows)) return out;
   for (int w = 0; w < windows; ++w) {
-    const std::size_t lo = n * static_cast<std::size_t>(w) / static_cast<std::size_t>(windows);
-    const std::size_t hi = n * static_cast<std::size_t>(w + 1) / static_cast<std::size_t>(windows);
+    const auto [lo, hi] = slice(n, w, windows);
     std::vector<double> part(values.begin() + static_cast<std::ptrdiff_t>(lo),
                              values.begin() + static_cast<std::ptrdiff_t>(hi));
     const std::size_t m = part.size() / 2;
@@ -189,7 +194,8 @@ int runBench(const BenchOptions& o) {
   // Growth of the step time over the run: the median step time of each tenth of the steps
   // (medians: a noisy machine's outliers do not move them), and the last tenth's over the
   // first's. Over a 2 s run this says whether the step gets dearer as the flow develops.
-  const std::vector<double> tenths = windowMedians(step_seconds, 10);
+  constexpr int kTenths = 10;
+  const std::vector<double> tenths = windowMedians(step_seconds, kTenths);
   std::vector<double> tenth_iterations;
   std::vector<long> tenth_rebuilds;
   if (!tenths.empty()) {
@@ -198,9 +204,8 @@ int runBench(const BenchOptions& o) {
     std::printf("; last/first %.2f\n", tenths.back() / tenths.front());
     // What the step does in each tenth: CG iterations (mean) and neighbour-list rebuilds.
     std::printf("  CG iterations (mean) and list rebuilds by tenth:");
-    for (int w = 0; w < 10; ++w) {
-      const std::size_t lo = step_seconds.size() * static_cast<std::size_t>(w) / 10;
-      const std::size_t hi = step_seconds.size() * static_cast<std::size_t>(w + 1) / 10;
+    for (int w = 0; w < kTenths; ++w) {
+      const auto [lo, hi] = slice(step_seconds.size(), w, kTenths);
       long it = 0, rebuilds = 0;
       for (std::size_t k = lo; k < hi; ++k) {
         it += step_iterations[k];

@@ -47,7 +47,8 @@ class NeighborList {
   std::size_t entries() const { return index_.size(); }
   /// Rows holding every pair closer than `radius` (≤ cutoff) at the current positions, in
   /// increasing index order: the inner list when radius ≤ inner cutoff, else the full one.
-  /// Both hold all such pairs for the same reason (no particle moved skin/2 since the build),
+  /// Both hold all such pairs for the same reason (no two particles moved a skin together
+  /// since the build, update()),
   /// and an operator whose terms vanish beyond `radius` gets the same sum, bit for bit, from
   /// either.
   NeighborRows within(double radius) const {

@@ -294,6 +294,13 @@ class References:
     def of_event(self, event):
         return self.shown.get(event)
 
+    @staticmethod
+    def mismatch(run, ref):
+        """'reference at h1/l0 = N' when the reference ran at another resolution, else ''."""
+        if run is None or ref is None or ref.resolution == run.resolution:
+            return ""
+        return f"reference at h1/l0 = {ref.resolution}"
+
 
 def derived_rows(runs, refs):
     header = ["run", "event", "protection", "lb [m]", "h1/l0", "status", "I_p [N s/m2]",
@@ -308,8 +315,8 @@ def derived_rows(runs, refs):
         if r.complete and r.protection != "none" and ref is not None:
             red_wall = rm.reduction(ref.IF_wall, r.IF_wall)
             red_vol = rm.reduction(ref.Vm, r.Vm)
-            if ref.resolution != r.resolution:
-                note.append(f"reference at h1/l0 = {ref.resolution}")
+            if refs.mismatch(r, ref):
+                note.append(refs.mismatch(r, ref))
         if r.under_resolved:
             note.append(f"under-resolved (h1/l0 < {CONVERGED_RESOLUTION})")
         t = r.case.get("time", {})
@@ -354,8 +361,8 @@ def findings(best, refs, runs=()):
                 ours = rm.reduction(getattr(ref, attr), getattr(run, attr))
             verdict, _ = verdict_reduction(ours, paper, run,
                                            statuses.get((event, kind, orient, lb), "not run"))
-            if run is not None and ref is not None and ref.resolution != run.resolution:
-                verdict += f" (reference at h1/l0 = {ref.resolution})"
+            if refs.mismatch(run, ref):
+                verdict += f" ({refs.mismatch(run, ref)})"
             rows.append([f"{event}: {kind} {orient} lb = {lb:.3f} m reduces the {what}",
                          f"{paper} %", "–" if ours is None else f"{ours:.0f} %", verdict])
     # Gratings carry smaller impulses than solid plates (same event, orientation and length).
