@@ -97,7 +97,8 @@ void writeMethod(std::ostream& os, const MethodConfig& m) {
      << "ppe_max_failures = " << m.ppe_max_failures << "\n"
      << "ppe_preconditioner = " << str(m.ppe_preconditioner) << "\n"
      << "ppe_coarse_size = " << num(m.ppe_coarse_size) << "\n"
-     << "neighbor_skin = " << num(m.neighbor_skin) << "\n\n";
+     << "neighbor_skin = " << num(m.neighbor_skin) << "\n"
+     << "particle_order = " << str(m.particle_order) << "\n\n";
 }
 
 void writeProbe(std::ostream& os, const ProbeConfig& p) {

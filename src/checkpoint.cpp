@@ -25,7 +25,7 @@ namespace fs = std::filesystem;
 static_assert(std::endian::native == std::endian::little, "checkpoints assume little-endian");
 
 constexpr char kMagic[8] = {'G', 'M', 'P', 'S', 'C', 'K', 'P', 'T'};
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;  // 2: the neighbour lists' build positions
 constexpr std::uint32_t kDim = 2;
 constexpr std::size_t kHeaderBytes =
     sizeof kMagic + 2 * sizeof(std::uint32_t) + sizeof(std::uint64_t);
@@ -117,7 +117,8 @@ RunState getState(Reader& r) {
   return s;
 }
 
-std::string encode(const CaseConfig& config, const RunState& state, const Particles<2>& particles) {
+std::string encode(const CaseConfig& config, const RunState& state, const Particles<2>& particles,
+                   const std::vector<Vec<2>>& list_origin) {
   Writer payload;
   const std::string text = checkpointCaseText(config);
   payload.putString(config.name);
@@ -136,6 +137,9 @@ std::string encode(const CaseConfig& config, const RunState& state, const Partic
     payload.put<std::uint64_t>(field.size());
     payload.putRaw(static_cast<const void*>(field.data()), field.size() * sizeof(T));
   });
+  payload.putString("list_origin");
+  payload.put<std::uint64_t>(list_origin.size());
+  payload.putRaw(static_cast<const void*>(list_origin.data()), list_origin.size() * sizeof(Vec<2>));
   Writer file;
   file.putRaw(kMagic, sizeof kMagic);
   file.put(kVersion);
@@ -189,6 +193,11 @@ Checkpoint decode(const std::string& bytes, const fs::path& file) {
     field.resize(count);
     std::memcpy(static_cast<void*>(field.data()), r.take(count * sizeof(T)), count * sizeof(T));
   });
+  if (r.getString() != "list_origin" || r.get<std::uint64_t>() != n)
+    throw CheckpointError(where + "the neighbour lists' positions do not match the particles");
+  c.list_origin.resize(n);
+  std::memcpy(static_cast<void*>(c.list_origin.data()), r.take(n * sizeof(Vec<2>)),
+              n * sizeof(Vec<2>));
   if (!r.done()) throw CheckpointError(where + "unexpected data after the particle fields");
   if (c.particles.owned + c.particles.ghost != n)
     throw CheckpointError(where + "owned + ghost != particle count");
@@ -221,8 +230,11 @@ std::string checkpointCaseText(const CaseConfig& config) {
 }
 
 void writeCheckpoint(const fs::path& dir, const CaseConfig& config, const RunState& state,
-                     const Particles<2>& particles) {
-  const std::string bytes = encode(config, state, particles);
+                     const Particles<2>& particles, const std::vector<Vec<2>>& list_origin) {
+  if (list_origin.size() != particles.size())
+    throw CheckpointError(dir.string() + ": " + std::to_string(list_origin.size()) +
+                          " list positions for " + std::to_string(particles.size()) + " particles");
+  const std::string bytes = encode(config, state, particles, list_origin);
   const fs::path tmp = dir / "state.bin.tmp";
   const fs::path current = dir / "state.bin";
   const fs::path previous = dir / "previous.bin";

@@ -48,6 +48,10 @@ struct Checkpoint {
   std::string case_text;  // checkpointCaseText() of the case that wrote it
   RunState state;
   Particles<2> particles;
+  // Positions at the last neighbour-list build (MpsSolver::neighbours().origin()): the
+  // resumed solver builds its lists there (MpsSolver::restore), so the rebuild schedule and
+  // the particle order it sets stay the uninterrupted run's.
+  std::vector<Vec<2>> list_origin;
 };
 
 /// The case as the checkpoint compares it: caseToToml() with the checkpoint intervals
@@ -59,7 +63,8 @@ std::string checkpointCaseText(const CaseConfig& config);
 /// the folder is fsync'ed). A crash at any moment leaves at least one complete checkpoint.
 /// Throws CheckpointError on an I/O error.
 void writeCheckpoint(const std::filesystem::path& dir, const CaseConfig& config,
-                     const RunState& state, const Particles<2>& particles);
+                     const RunState& state, const Particles<2>& particles,
+                     const std::vector<Vec<2>>& list_origin);
 
 /// Reads DIR/state.bin, or DIR/previous.bin when state.bin is missing or damaged (bad magic,
 /// version, size or checksum). Throws CheckpointError when neither is usable.

@@ -96,9 +96,10 @@ std::string describeNonFinite(const Particles<Dim>& p, const std::vector<Vec<Dim
   const auto& x = p.position[first];
   s << "fluid particle id " << p.id[first] << " at ";
   writePosition<Dim>(s, x);
-  if (!x.allFinite() && first < start.size()) {
+  const auto id = static_cast<std::size_t>(p.id[first]);
+  if (!x.allFinite() && id < start.size()) {
     s << " (at ";
-    writePosition<Dim>(s, start[first]);
+    writePosition<Dim>(s, start[id]);
     s << " at the start of the step)";
   }
   s << ", u = ";

@@ -22,7 +22,8 @@ template <int Dim>
 std::string describeParticle(const Particles<Dim>& p, std::size_t i, double l0, double pnd0);
 
 /// The first non-finite fluid particle (position, velocity or pressure), with its position at
-/// the start of the step when that is known (start, indexed like p); when every component is
+/// the start of the step when that is known (start, indexed by particle id: the step may
+/// reorder the particles); when every component is
 /// finite but |u|² overflows, the fastest particle. Counts the non-finite ones.
 template <int Dim>
 std::string describeNonFinite(const Particles<Dim>& p, const std::vector<Vec<Dim>>& start);

@@ -11,15 +11,17 @@
 namespace greenmps {
 
 template <int Dim>
+bool NeighborList<Dim>::stale(const Particles<Dim>& particles) const {
+  if (built_at_.size() != particles.size()) return true;
+  const auto [d1, d2] = twoLargestDisplacements(particles);
+  return !(d1 + d2 < skin_);  // NaN: stale
+}
+
+template <int Dim>
 bool NeighborList<Dim>::update(const Particles<Dim>& particles) {
-  const std::size_t n = particles.size();
-  bool stale = built_at_.size() != n;
-  if (!stale) {
-    const auto [d1, d2] = twoLargestDisplacements(particles);
-    stale = !(d1 + d2 < skin_);  // NaN: rebuild
-  }
-  if (stale) build(particles);
-  return stale;
+  const bool rebuild = stale(particles);
+  if (rebuild) build(particles);
+  return rebuild;
 }
 
 template <int Dim>
@@ -90,14 +92,9 @@ void mergeRuns(std::int32_t* row, std::uint32_t* ends, int runs) {
 }  // namespace
 
 template <int Dim>
-void NeighborList<Dim>::build(const Particles<Dim>& particles) {
-  const std::size_t n = particles.size();
-  const auto& x = particles.position;
+void NeighborList<Dim>::makeGrid(const std::vector<Vec<Dim>>& x) {
+  const std::size_t n = x.size();
   const double h = cutoff_ + skin_;
-  const double h2 = h * h;
-  ++builds_;
-  built_at_ = x;
-
   // Bounding box of the particles and a grid of cells of side h. Coordinates are clamped
   // to the grid, which keeps the search exact: clamping never separates close particles.
   Vec<Dim> lo = Vec<Dim>::Constant(std::numeric_limits<double>::max());
@@ -129,10 +126,9 @@ void NeighborList<Dim>::build(const Particles<Dim>& particles) {
     hc *= std::max(1.01, std::pow(total / max_cells, 1.0 / Dim));
   }
   for (int d = 0; d < Dim; ++d) dims[d] = static_cast<long>((hi[d] - lo[d]) / hc) + 1;
-  auto cellCoord = [&](const Vec<Dim>& p, int d) {
-    const double c = std::isfinite(p[d]) ? std::floor((p[d] - lo[d]) / hc) : 0.0;
-    return std::clamp(static_cast<long>(c), 0L, dims[d] - 1);
-  };
+  lo_ = lo;
+  hc_ = hc;
+  dims_ = dims;
   const std::size_t cells = static_cast<std::size_t>(dims[0] * dims[1] * dims[2]);
   cell_of_.resize(n);
   parallelFor(n, [&](std::size_t i) {
@@ -141,14 +137,41 @@ void NeighborList<Dim>::build(const Particles<Dim>& particles) {
     cell_of_[i] = static_cast<std::uint32_t>(c);
   });
   cell_start_.assign(cells + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) ++cell_start_[cell_of_[i] + 1];
+  contiguous_ = true;
+  for (std::size_t i = 0; i < n; ++i) {
+    ++cell_start_[cell_of_[i] + 1];
+    if (i > 0 && cell_of_[i] < cell_of_[i - 1]) contiguous_ = false;
+  }
   for (std::size_t c = 0; c < cells; ++c) cell_start_[c + 1] += cell_start_[c];
   cell_items_.resize(n);
-  {
-    std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
-    for (std::size_t i = 0; i < n; ++i)
-      cell_items_[fill[cell_of_[i]]++] = static_cast<std::int32_t>(i);
+  if (contiguous_) return;  // cell c holds the particles [cell_start_[c], cell_start_[c + 1])
+  std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
+  for (std::size_t i = 0; i < n; ++i)
+    cell_items_[fill[cell_of_[i]]++] = static_cast<std::int32_t>(i);
+}
+
+template <int Dim>
+void NeighborList<Dim>::cellOrder(const Particles<Dim>& particles,
+                                  std::vector<std::int32_t>& order) {
+  makeGrid(particles.position);
+  order.resize(particles.size());
+  if (contiguous_) {
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = static_cast<std::int32_t>(k);
+  } else {
+    std::copy(cell_items_.begin(), cell_items_.end(), order.begin());
   }
+}
+
+template <int Dim>
+void NeighborList<Dim>::build(const Particles<Dim>& particles, const std::vector<Vec<Dim>>& at) {
+  const std::size_t n = particles.size();
+  const double h = cutoff_ + skin_;
+  const double h2 = h * h;
+  ++builds_;
+  built_at_ = at;
+  const auto& x = built_at_;
+  makeGrid(x);
+  const auto& dims = dims_;
 
   // Visits every candidate j of particle i in a fixed order and calls f(j) for |r_ij| < h,
   // and cell_done() after each cell.
@@ -162,7 +185,19 @@ void NeighborList<Dim>::build(const Particles<Dim>& particles) {
       hi_c[d] = std::min(ci[d] + 1, dims[d] - 1);
     }
     for (long cz = lo_c[2]; cz <= hi_c[2]; ++cz)
-      for (long cy = lo_c[1]; cy <= hi_c[1]; ++cy)
+      for (long cy = lo_c[1]; cy <= hi_c[1]; ++cy) {
+        if (contiguous_) {
+          // The cells lo_c[0]..hi_c[0] of this line hold one contiguous index range, and
+          // the ranges of successive lines increase: the row comes out sorted.
+          const std::size_t c = static_cast<std::size_t>((cz * dims[1] + cy) * dims[0]);
+          const std::uint32_t k_end = cell_start_[c + static_cast<std::size_t>(hi_c[0]) + 1];
+          for (std::uint32_t k = cell_start_[c + static_cast<std::size_t>(lo_c[0])]; k < k_end;
+               ++k) {
+            if (k == i) continue;
+            if ((x[k] - x[i]).squaredNorm() < h2) f(static_cast<std::int32_t>(k));
+          }
+          continue;
+        }
         for (long cx = lo_c[0]; cx <= hi_c[0]; ++cx) {
           const std::size_t c = static_cast<std::size_t>((cz * dims[1] + cy) * dims[0] + cx);
           for (std::uint32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
@@ -172,6 +207,7 @@ void NeighborList<Dim>::build(const Particles<Dim>& particles) {
           }
           cell_done();
         }
+      }
   };
   auto nothing = [] {};
 

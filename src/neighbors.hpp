@@ -3,7 +3,9 @@
 // optionally a second, inner list (r_e,small + skin) for the small-radius operators.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -36,8 +38,22 @@ class NeighborList {
   /// Rows are built for fluid and wall particles; dummy particles get empty rows (they
   /// need no operator of their own) but appear as neighbours of the others.
   bool update(const Particles<Dim>& particles);
-  /// Unconditional rebuild.
-  void build(const Particles<Dim>& particles);
+  /// True when the lists may miss a pair within the cutoff: the particle count changed, or
+  /// the two largest displacements since the build sum to the skin or more (or are NaN).
+  bool stale(const Particles<Dim>& particles) const;
+  /// Unconditional rebuild at the current positions.
+  void build(const Particles<Dim>& particles) { build(particles, particles.position); }
+  /// Unconditional rebuild with the particles at `at`, e.g. the positions of an earlier
+  /// build (origin()) kept in a checkpoint: the lists are then exactly that build's.
+  void build(const Particles<Dim>& particles, const std::vector<Vec<Dim>>& at);
+  /// The order that sorts the particles by the cell of a build at their current positions:
+  /// order[k] is the particle that goes to place k (stable: by index within a cell). With
+  /// the particles in that order, a row's candidates are 3^(Dim-1) contiguous index ranges
+  /// in increasing order, read without the cell list's indirection and without a merge, and
+  /// neighbours sit close in memory for every operator and for the matrix.
+  void cellOrder(const Particles<Dim>& particles, std::vector<std::int32_t>& order);
+  /// Positions of the last build (the reference of the rebuild criterion).
+  const std::vector<Vec<Dim>>& origin() const { return built_at_; }
 
   /// Neighbours j ≠ i with |r_j − r_i| < cutoff + skin at build time, in increasing index
   /// order, so that sums over them depend neither on the thread count nor on the build.
@@ -62,6 +78,13 @@ class NeighborList {
 
  private:
   std::array<double, 2> twoLargestDisplacements(const Particles<Dim>& particles) const;
+  /// Grid of cells of side hc_ >= cutoff + skin over `x`, cell of every particle and the
+  /// cell list (counting sort by cell); sets contiguous_ when x is already in cell order.
+  void makeGrid(const std::vector<Vec<Dim>>& x);
+  long cellCoord(const Vec<Dim>& x, int d) const {
+    const double c = std::isfinite(x[d]) ? std::floor((x[d] - lo_[d]) / hc_) : 0.0;
+    return std::clamp(static_cast<long>(c), 0L, dims_[d] - 1);
+  }
 
   double cutoff_;
   double skin_;
@@ -72,7 +95,11 @@ class NeighborList {
   std::vector<std::uint32_t> inner_start_;
   std::vector<std::int32_t> inner_index_;
   std::vector<Vec<Dim>> built_at_;
-  // Cell list scratch.
+  // Grid and cell list of the last makeGrid().
+  Vec<Dim> lo_ = Vec<Dim>::Zero();
+  double hc_ = 0.0;
+  std::array<long, 3> dims_{1, 1, 1};
+  bool contiguous_ = false;  // particles in cell order: cell c holds [cell_start_[c], [c+1])
   std::vector<std::uint32_t> cell_start_;
   std::vector<std::int32_t> cell_items_;
   std::vector<std::uint32_t> cell_of_;

@@ -195,7 +195,7 @@ class RunLoop {
   void buildOrRestore();
   void writeHeader();
   void openSeries();
-  void reinitialize(double solver_time);
+  void reinitialize(double solver_time, const std::vector<Vec<2>>& list_origin);
   void sample(double t);
   void snapshot(double t);
   void checkpoint(const char* why);
@@ -293,17 +293,17 @@ void RunLoop::buildOrRestore() {
   }
   solver_.emplace(config_);
   if (resumed_)
-    reinitialize(st_.solver_time);
+    reinitialize(st_.solver_time, resumed_->list_origin);
   else
     solver_->initialize(p_, 0.0);
 }
 
-// initialize() recomputes pnd and the free-surface flags; keep the checkpoint's (and, after a
+// restore() recomputes pnd and the free-surface flags; keep the checkpoint's (and, after a
 // removal, the step's) so that the state is exactly the uninterrupted run's.
-void RunLoop::reinitialize(double solver_time) {
+void RunLoop::reinitialize(double solver_time, const std::vector<Vec<2>>& list_origin) {
   const std::vector<double> pnd = p_.pnd;
   const std::vector<std::uint8_t> surface = p_.surface;
-  solver_->initialize(p_, solver_time);
+  solver_->restore(p_, solver_time, list_origin);
   p_.pnd = pnd;
   p_.surface = surface;
 }
@@ -374,7 +374,7 @@ void RunLoop::snapshot(double t) {
 void RunLoop::checkpoint(const char* why) {
   try {
     st_.solver_time = solver_->time();
-    writeCheckpoint(dir_ / "checkpoint", config_, st_, p_);
+    writeCheckpoint(dir_ / "checkpoint", config_, st_, p_, solver_->neighbours().origin());
     log_ << "# checkpoint (" << why << ") at t=" << st_.time << " s, step " << st_.steps << "\n";
   } catch (const std::exception& e) {
     // The previous checkpoint survives; the run goes on.
@@ -430,7 +430,9 @@ bool RunLoop::advance() {
   if (adapt_ && st_.last_speed > 0.0)
     dt = std::max(tc_.step_min, std::min(tc_.step, tc_.courant_max * l0_ / st_.last_speed));
   dt = std::min(dt, tc_.end - st_.time);
-  start_position_ = p_.position;
+  start_position_.resize(static_cast<std::size_t>(st_.initial_total));  // by id: the step
+  for (std::size_t i = 0; i < p_.size(); ++i)                           // may reorder
+    start_position_[static_cast<std::size_t>(p_.id[i])] = p_.position[i];
   const StepInfo info = solver_->step(p_, dt);
   ++st_.steps;
   double& t = st_.time;
@@ -495,7 +497,7 @@ bool RunLoop::guard(const StepInfo& info, double previous_speed) {
   if (removed > 0) {
     // Indices moved: the solver's wall mirrors and lists must be rebuilt, exactly as a
     // resumed run rebuilds them from the compacted arrays.
-    reinitialize(solver_->time());
+    reinitialize(solver_->time(), p_.position);
     st_.removed_total += static_cast<std::int64_t>(removed);
     if (static_cast<double>(st_.removed_total) >
         config_.domain.max_outside_fraction * static_cast<double>(st_.initial_fluid)) {

@@ -6,8 +6,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 
 #include "operators.hpp"
 #include "parallel.hpp"
@@ -53,6 +55,7 @@ MpsSolver<Dim>::MpsSolver(const CaseConfig& config)
       dummy_pressure_(config.method.dummy_in_gradient == "mirror" ? DummyPressure::mirror
                       : config.method.dummy_in_gradient == "zero" ? DummyPressure::zero
                                                                   : DummyPressure::exclude),
+      sort_by_cell_(config.method.particle_order == "cell"),
       collision_(config.method.collision == "koshizuka"),
       wall_surface_by_pnd_(config.method.wall_surface == "pnd"),
       clip_negative_pressure_(config.method.negative_pressure == "clip"),
@@ -65,8 +68,26 @@ MpsSolver<Dim>::MpsSolver(const CaseConfig& config)
 template <int Dim>
 void MpsSolver<Dim>::initialize(Particles<Dim>& p, double time) {
   time_ = time;
+  if (sort_by_cell_) sortByCell(p);
   findMirrors(p);
   nl_.build(p);
+  finishInitialize(p);
+}
+
+template <int Dim>
+void MpsSolver<Dim>::restore(Particles<Dim>& p, double time,
+                             const std::vector<Vec<Dim>>& list_origin) {
+  if (list_origin.size() != p.size())
+    throw std::invalid_argument("MpsSolver::restore: " + std::to_string(list_origin.size()) +
+                                " list positions for " + std::to_string(p.size()) + " particles");
+  time_ = time;
+  findMirrors(p);
+  nl_.build(p, list_origin);
+  finishInitialize(p);
+}
+
+template <int Dim>
+void MpsSolver<Dim>::finishInitialize(Particles<Dim>& p) {
   computePnd(p, nl_, re_small_, p.pnd);
   detectFreeSurface(p, nl_, p.pnd, re_small_, small_.pnd0, method_.surface_beta,
                     method_.surface_delta * l0_, wall_surface_by_pnd_);
@@ -82,7 +103,7 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
   // 0. State at the start of the step, kept when the source asks for it.
   {
     PhaseTimer t(times_.neighbours);
-    info.neighbours_rebuilt = nl_.update(p);
+    info.neighbours_rebuilt = refreshNeighbours(p);
   }
   if (source_pnd_start_) {
     PhaseTimer t(times_.pnd_surface);
@@ -98,7 +119,7 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
   // 2. Neighbour search at r*.
   {
     PhaseTimer t(times_.neighbours);
-    info.neighbours_rebuilt = nl_.update(p) || info.neighbours_rebuilt;
+    info.neighbours_rebuilt = refreshNeighbours(p) || info.neighbours_rebuilt;
   }
   // 3. pnd* and 4. free-surface detection (NPCD).
   {
@@ -315,6 +336,52 @@ void MpsSolver<Dim>::buildCoarse(const Particles<Dim>& p) {
   }
   member_start_.push_back(static_cast<std::uint32_t>(n));
   coarse_.setup(matrix_, aggregate_of_, members_, member_start_);
+}
+
+template <int Dim>
+bool MpsSolver<Dim>::refreshNeighbours(Particles<Dim>& p) {
+  if (!nl_.stale(p)) return false;
+  if (sort_by_cell_) sortByCell(p);
+  nl_.build(p);
+  return true;
+}
+
+template <int Dim>
+void MpsSolver<Dim>::sortByCell(Particles<Dim>& p) {
+  // Every array indexed by particle follows the permutation: the particle fields, the
+  // start-of-step state kept for the source (a rebuild after the predictor falls between its
+  // computation and its use) and the dummies' mirror table, whose values are indices too.
+  // The lists are rebuilt right after, so nothing else refers to the old order.
+  nl_.cellOrder(p, order_);
+  const std::size_t n = p.size();
+  bool identity = true;
+  for (std::size_t k = 0; k < n && identity; ++k)
+    identity = order_[k] == static_cast<std::int32_t>(k);
+  if (identity) return;
+  work_vec_.resize(n);  // scratch: free between the predictor and the collision
+  auto permute = [&](auto& field) {
+    using T = typename std::decay_t<decltype(field)>::value_type;
+    if (field.size() != n) return;
+    if constexpr (std::is_same_v<T, Vec<Dim>>) {
+      parallelFor(n, [&](std::size_t k) { work_vec_[k] = field[order_[k]]; });
+      field.swap(work_vec_);
+    } else {
+      // Scalars go through the same buffer as bytes (memcpy: defined for these types).
+      static_assert(std::is_trivially_copyable_v<T> && sizeof(T) <= sizeof(Vec<Dim>));
+      auto* bytes = reinterpret_cast<unsigned char*>(work_vec_.data());
+      parallelFor(n, [&](std::size_t k) {
+        std::memcpy(bytes + k * sizeof(T), &field[order_[k]], sizeof(T));
+      });
+      std::memcpy(static_cast<void*>(field.data()), bytes, n * sizeof(T));
+    }
+  };
+  p.forEachField([&](const char*, auto& field) { permute(field); });
+  permute(pnd_start_);
+  permute(u_start_);
+  place_.resize(n);
+  for (std::size_t k = 0; k < n; ++k) place_[order_[k]] = static_cast<std::int32_t>(k);
+  permute(mirror_of_);
+  for (auto& m : mirror_of_) m = m >= 0 ? place_[m] : -1;
 }
 
 template <int Dim>

@@ -45,8 +45,14 @@ class MpsSolver {
  public:
   explicit MpsSolver(const CaseConfig& config);
 
-  /// Builds neighbour lists, pnd and the free-surface flags for the initial state.
+  /// Sorts the particles by cell (method.particle_order = "cell"), builds neighbour lists,
+  /// pnd and the free-surface flags for the initial state.
   void initialize(Particles<Dim>& p, double time = 0.0);
+  /// As initialize() without reordering, with the lists built at `list_origin` (the
+  /// neighbours().origin() of an earlier solver on these particles, e.g. from a checkpoint):
+  /// the lists, the rebuild schedule and so the particle order are then exactly the earlier
+  /// run's. Pass p.position to rebuild at the current positions (after a removal).
+  void restore(Particles<Dim>& p, double time, const std::vector<Vec<Dim>>& list_origin);
   double time() const { return time_; }
 
   /// Advances p by dt, following the numbered algorithm of docs/algorithm.md.
@@ -68,6 +74,9 @@ class MpsSolver {
   void correct(Particles<Dim>& p, double dt);
   void collide(Particles<Dim>& p, double dt);
   void findMirrors(const Particles<Dim>& p);
+  bool refreshNeighbours(Particles<Dim>& p);
+  void sortByCell(Particles<Dim>& p);
+  void finishInitialize(Particles<Dim>& p);
   void setDummyPressure(Particles<Dim>& p) const;
 
   MethodConfig method_;
@@ -81,7 +90,9 @@ class MpsSolver {
   bool source_pnd_start_;
   bool source_velocity_start_;
   enum class DummyPressure { exclude, zero, mirror } dummy_pressure_;
-  std::vector<std::int32_t> mirror_of_;  // dummy → nearest wall particle of its body
+  std::vector<std::int32_t> mirror_of_;      // dummy → nearest wall particle of its body
+  bool sort_by_cell_;                        // method.particle_order = "cell"
+  std::vector<std::int32_t> order_, place_;  // the last sort: place_[order_[k]] = k
   bool collision_;
   bool wall_surface_by_pnd_;     // method.wall_surface = "pnd"
   bool clip_negative_pressure_;  // method.negative_pressure = "clip"

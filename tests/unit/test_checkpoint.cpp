@@ -68,7 +68,9 @@ TEST(Checkpoint, RoundTripIsExact) {
     p.pnd[i] = 6.5 + 1e-16 * static_cast<double>(i);
     p.surface[i] = static_cast<std::uint8_t>(i % 2);
   }
-  writeCheckpoint(dir, c, sampleState(), p);
+  std::vector<Vec<2>> origin = p.position;
+  for (auto& x : origin) x += Vec<2>(1e-3 / 3.0, -2e-17);
+  writeCheckpoint(dir, c, sampleState(), p, origin);
   const Checkpoint k = readCheckpoint(dir);
   EXPECT_EQ(k.file, dir / "state.bin");
   EXPECT_EQ(k.case_name, "test");
@@ -91,6 +93,7 @@ TEST(Checkpoint, RoundTripIsExact) {
   EXPECT_TRUE(sameBytes(k.particles.id, p.id));
   EXPECT_TRUE(sameBytes(k.particles.body, p.body));
   EXPECT_TRUE(sameBytes(k.particles.area, p.area));
+  EXPECT_TRUE(sameBytes(k.list_origin, origin));
   EXPECT_NO_THROW(checkSameCase(k, c));
   fs::remove_all(dir);
 }
@@ -101,10 +104,10 @@ TEST(Checkpoint, DamagedNewestFallsBackToPrevious) {
   const Particles<2> p = buildParticles(c);
   RunState first = sampleState();
   first.steps = 1;
-  writeCheckpoint(dir, c, first, p);
+  writeCheckpoint(dir, c, first, p, p.position);
   RunState second = sampleState();
   second.steps = 2;
-  writeCheckpoint(dir, c, second, p);
+  writeCheckpoint(dir, c, second, p, p.position);
   EXPECT_EQ(readCheckpoint(dir).state.steps, 2);
   // A stray temporary (a kill during a write) is ignored.
   std::ofstream(dir / "state.bin.tmp") << "half a checkpoint";
@@ -134,7 +137,8 @@ TEST(Checkpoint, DamagedNewestFallsBackToPrevious) {
 TEST(Checkpoint, RefusesAnotherCaseNamingTheLine) {
   const fs::path dir = freshDir("othercase");
   CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.02);
-  writeCheckpoint(dir, c, sampleState(), buildParticles(c));
+  const Particles<2> built = buildParticles(c);
+  writeCheckpoint(dir, c, sampleState(), built, built.position);
   const Checkpoint k = readCheckpoint(dir);
   // The checkpoint intervals change when checkpoints are written, not the results.
   c.time.checkpoint_interval = 0.5;

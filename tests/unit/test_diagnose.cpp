@@ -49,7 +49,10 @@ TEST(Diagnose, DescribesPressureCompressionAndNearestNeighbour) {
 
 TEST(Diagnose, NonFiniteNamesTheFirstBadParticleAndWhereItStarted) {
   Particles<2> p = someParticles();
-  std::vector<Vec<2>> start = p.position;
+  // Indexed by id (here not the index: particle 1 has id 2), as the run loop keeps it.
+  std::vector<Vec<2>> start(8, Vec<2>::Zero());
+  for (std::size_t i = 0; i < p.size(); ++i)
+    start[static_cast<std::size_t>(p.id[i])] = p.position[i];
   p.position[1][0] = std::numeric_limits<double>::quiet_NaN();
   const std::string s = describeNonFinite<2>(p, start);
   EXPECT_NE(s.find("fluid particle id 2 at (nan, 0.4) (at (0.3, 0.4) at the start of the step)"),

@@ -68,6 +68,16 @@ Particles<2> randomPoints(unsigned seed) {
     p.add(Vec<2>(u(rng), 0.5 * u(rng)), k % 7 == 0 ? Kind::dummy : Kind::fluid, -1);
   return p;
 }
+/// 1200 random points in 0.3 m x 0.3 m x 0.2 m, every fifth a dummy.
+Particles<3> randomPoints3D(unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Particles<3> p;
+  for (int k = 0; k < 1200; ++k)
+    p.add(Vec<3>(0.3 * u(rng), 0.3 * u(rng), 0.2 * u(rng)), k % 5 == 0 ? Kind::dummy : Kind::fluid,
+          -1);
+  return p;
+}
 }  // namespace
 
 TEST(Neighbours, RandomPointsEqualBruteForce) {
@@ -80,6 +90,78 @@ TEST(Neighbours, RandomPointsEqualBruteForce) {
   for (std::size_t i = 0; i < p.size(); ++i)
     EXPECT_EQ(std::adjacent_find(nl.begin(i), nl.end(i), std::greater_equal<>()), nl.end(i))
         << "row " << i;
+}
+
+namespace {
+/// p with its particles in `order` (order[k] goes to place k), every field.
+template <int Dim>
+Particles<Dim> permuted(Particles<Dim> p, const std::vector<std::int32_t>& order) {
+  p.forEachField([&](const char*, auto& field) {
+    auto copy = field;
+    for (std::size_t k = 0; k < order.size(); ++k) field[k] = copy[order[k]];
+  });
+  return p;
+}
+}  // namespace
+
+// Sorted by cell, a row's candidates are read as contiguous index ranges (no cell list, no
+// merge): the lists must still hold exactly the brute-force pairs, in increasing order.
+TEST(Neighbours, CellOrderedParticlesGiveTheBruteForcePairsInOrder) {
+  const Particles<2> p = randomPoints(46);
+  NeighborList<2> nl(0.04, 0.01, 0.021);
+  std::vector<std::int32_t> order;
+  nl.cellOrder(p, order);
+  std::vector<std::int32_t> sorted_order = order;
+  std::sort(sorted_order.begin(), sorted_order.end());
+  for (std::size_t k = 0; k < order.size(); ++k)
+    ASSERT_EQ(sorted_order[k], static_cast<std::int32_t>(k)) << "not a permutation";
+  const Particles<2> q = permuted(p, order);
+  nl.build(q);
+  EXPECT_EQ(listPairs(q, nl), bruteForcePairs(q, 0.05));
+  std::set<std::pair<int, int>> inner;
+  const NeighborRows rows = nl.within(0.021);
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    EXPECT_EQ(std::adjacent_find(nl.begin(i), nl.end(i), std::greater_equal<>()), nl.end(i))
+        << "row " << i;
+    for (const auto* j = rows.begin(i); j != rows.end(i); ++j) inner.insert({int(i), *j});
+  }
+  EXPECT_EQ(inner, bruteForcePairs(q, 0.031));
+  // Already in cell order: the order is the identity.
+  nl.cellOrder(q, order);
+  for (std::size_t k = 0; k < order.size(); ++k) ASSERT_EQ(order[k], static_cast<std::int32_t>(k));
+}
+
+TEST(Neighbours, CellOrderedParticlesGiveTheBruteForcePairsIn3D) {
+  const Particles<3> p = randomPoints3D(47);
+  NeighborList<3> nl(0.04, 0.01);
+  std::vector<std::int32_t> order;
+  nl.cellOrder(p, order);
+  const Particles<3> q = permuted(p, order);
+  nl.build(q);
+  EXPECT_EQ(listPairs(q, nl), bruteForcePairs(q, 0.05));
+  for (std::size_t i = 0; i < q.size(); ++i)
+    EXPECT_EQ(std::adjacent_find(nl.begin(i), nl.end(i), std::greater_equal<>()), nl.end(i));
+}
+
+// A build at the positions of an earlier one (a checkpoint's origin()) is that build: the
+// same rows, and the same answer to "stale?" for the positions that follow.
+TEST(Neighbours, BuildAtAnEarlierOriginRepeatsThatBuild) {
+  Particles<2> p = randomPoints(48);
+  NeighborList<2> first(0.04, 0.01, 0.021);
+  first.build(p);
+  std::mt19937 rng(49);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (auto& x : p.position) x += Vec<2>(0.002 * u(rng), 0.002 * u(rng));
+  ASSERT_FALSE(first.stale(p));
+  NeighborList<2> again(0.04, 0.01, 0.021);
+  again.build(p, first.origin());
+  EXPECT_EQ(again.origin(), first.origin());
+  EXPECT_EQ(listPairs(p, again), listPairs(p, first));
+  EXPECT_EQ(again.innerEntries(), first.innerEntries());
+  EXPECT_FALSE(again.stale(p));
+  p.position[7] += Vec<2>(0.011, 0.0);  // alone past the skin: both see it
+  EXPECT_TRUE(first.stale(p));
+  EXPECT_TRUE(again.stale(p));
 }
 
 // The inner list of the small-radius operators: every pair closer than inner cut-off + skin,
@@ -121,12 +203,7 @@ TEST(Neighbours, InnerRowsEqualBruteForceAndAreChosenByRadius) {
 
 // 3D: up to 27 cells, so up to 27 runs to merge per row.
 TEST(Neighbours, RandomPointsEqualBruteForceIn3D) {
-  std::mt19937 rng(43);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  Particles<3> p;
-  for (int k = 0; k < 1200; ++k)
-    p.add(Vec<3>(0.3 * u(rng), 0.3 * u(rng), 0.2 * u(rng)), k % 5 == 0 ? Kind::dummy : Kind::fluid,
-          -1);
+  const Particles<3> p = randomPoints3D(43);
   NeighborList<3> nl(0.04, 0.01);
   nl.build(p);
   EXPECT_EQ(listPairs(p, nl), bruteForcePairs(p, 0.05));

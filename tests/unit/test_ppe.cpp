@@ -278,3 +278,80 @@ TEST(Solver, ClippedPressuresAreTheSolvedOnesAboveZero) {
   }
   EXPECT_GT(negative, 0u);
 }
+
+namespace {
+/// A small dam break (water 0.1 m x 0.1 m in the corner of a 0.2 m tank, l0 = 5 mm): enough
+/// motion in 200 steps of 0.5 ms for the lists to be rebuilt, and the particles resorted,
+/// several times.
+CaseConfig smallDamBreak(const std::string& order) {
+  CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.005);
+  c.fluids[0].shape.max = {0.1, 0.1};
+  c.method.particle_order = order;
+  return c;
+}
+constexpr double kDamBreakDt = 5e-4;
+}  // namespace
+
+// Sorting by cell changes which particle sits where in memory, so the order of the terms of
+// every sum, and nothing else: particle by particle (matched by id) the state agrees with the
+// unsorted run's to the PPE tolerance. Both solve every PPE to ‖r‖/‖b‖ < 1e-8; the pressure
+// error that allows is below cond(A) 1e-8 relative, so 1e-6 of the largest pressure (and
+// 1e-9 m in position, which moves by Δt² ∇P/ρ with that pressure difference) is the bound.
+// Dummy pressures are compared too: the mirror table must follow the permutation.
+TEST(Solver, CellOrderChangesOnlyTheRounding) {
+  const CaseConfig cell_case = smallDamBreak("cell");
+  const CaseConfig input_case = smallDamBreak("input");
+  Particles<2> sorted = buildParticles(cell_case);
+  Particles<2> kept = buildParticles(input_case);
+  MpsSolver<2> cell_solver{cell_case};
+  MpsSolver<2> input_solver{input_case};
+  cell_solver.initialize(sorted);
+  input_solver.initialize(kept);
+  for (int s = 0; s < 200; ++s) {
+    cell_solver.step(sorted, kDamBreakDt);
+    input_solver.step(kept, kDamBreakDt);
+  }
+  ASSERT_GT(cell_solver.neighbours().builds(), 3);
+  std::size_t moved = 0;  // particles not at their input index: the sort did something
+  double p_max = 0.0;
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    ASSERT_EQ(kept.id[i], static_cast<std::int32_t>(i));
+    moved += sorted.id[i] != static_cast<std::int32_t>(i);
+    p_max = std::max(p_max, std::abs(kept.pressure[i]));
+  }
+  EXPECT_GT(moved, kept.size() / 2);
+  ASSERT_GT(p_max, 100.0);  // ~ρ g H = 981 Pa
+  for (std::size_t k = 0; k < sorted.size(); ++k) {
+    const auto i = static_cast<std::size_t>(sorted.id[k]);
+    EXPECT_EQ(sorted.kind[k], kept.kind[i]);
+    EXPECT_EQ(sorted.body[k], kept.body[i]);
+    EXPECT_LT((sorted.position[k] - kept.position[i]).norm(), 1e-9) << "id " << i;
+    EXPECT_LT(std::abs(sorted.pressure[k] - kept.pressure[i]), 1e-6 * p_max) << "id " << i;
+  }
+}
+
+// restore() at the list positions of an earlier solver continues its run bit for bit: the
+// same lists, the same rebuild steps, so the same sorts (what --resume relies on).
+TEST(Solver, RestoreAtTheListOriginContinuesBitForBit) {
+  const CaseConfig c = smallDamBreak("cell");
+  Particles<2> a = buildParticles(c);
+  MpsSolver<2> through{c};
+  through.initialize(a);
+  for (int s = 0; s < 120; ++s) through.step(a, kDamBreakDt);
+  Particles<2> b = a;
+  const std::vector<Vec<2>> origin = through.neighbours().origin();
+  MpsSolver<2> resumed{c};
+  resumed.restore(b, through.time(), origin);
+  b.pnd = a.pnd;  // as the run loop does: the checkpoint's pnd and surface flags
+  b.surface = a.surface;
+  const long builds_before = through.neighbours().builds();
+  for (int s = 0; s < 80; ++s) {
+    through.step(a, kDamBreakDt);
+    resumed.step(b, kDamBreakDt);
+  }
+  ASSERT_GT(through.neighbours().builds(), builds_before);  // it did resort in between
+  EXPECT_EQ(a.id, b.id);
+  EXPECT_EQ(a.position, b.position);
+  EXPECT_EQ(a.pressure, b.pressure);
+  EXPECT_THROW(resumed.restore(b, 0.0, std::vector<Vec<2>>(3)), std::invalid_argument);
+}
