@@ -63,6 +63,11 @@ std::array<double, 2> NeighborList<Dim>::twoLargestDisplacements(
 
 namespace {
 
+// Cells per cut-off: the grid's cells have side h / kCellsPerCutoff (h = cutoff + skin).
+constexpr long kCellsPerCutoff = 2;
+// Cells a row's candidates can come from, one increasing run each (2D: 25, 3D: 125).
+constexpr std::size_t kMaxRuns = 125;
+
 /// Sorts row[0, ends[runs-1]), made of `runs` increasing runs ending at ends[k], by merging
 /// neighbouring runs pass after pass through a per-thread buffer: about log2(runs) linear
 /// passes instead of a comparison sort (which took 20 % of the Koshizuka & Oka dam break).
@@ -95,7 +100,7 @@ template <int Dim>
 void NeighborList<Dim>::makeGrid(const std::vector<Vec<Dim>>& x) {
   const std::size_t n = x.size();
   const double h = cutoff_ + skin_;
-  // Bounding box of the particles and a grid of cells of side h. Coordinates are clamped
+  // Bounding box of the particles and a grid of cells (side below). Coordinates are clamped
   // to the grid, which keeps the search exact: clamping never separates close particles.
   Vec<Dim> lo = Vec<Dim>::Constant(std::numeric_limits<double>::max());
   Vec<Dim> hi = Vec<Dim>::Constant(std::numeric_limits<double>::lowest());
@@ -104,10 +109,11 @@ void NeighborList<Dim>::makeGrid(const std::vector<Vec<Dim>>& x) {
     lo = lo.cwiseMin(x[i]);
     hi = hi.cwiseMax(x[i]);
   }
-  // Cells of side hc >= h: a cell and its neighbours hold every pair closer than h. hc = h
-  // unless a few far-flung particles would make the grid much larger than the particle count
-  // (memory and time for empty cells): then the cells grow until the grid has at most
-  // max(8 n, 4096) cells. Larger cells cost more distance checks, never a missed pair.
+  // Cells of side hc >= h / kCellsPerCutoff: the kCellsPerCutoff cells on each side of a
+  // particle's cell hold every pair closer than h. hc = h / kCellsPerCutoff unless a few
+  // far-flung particles would make the grid much larger than the particle count (memory and
+  // time for empty cells): then the cells grow until the grid has at most max(8 n, 4096)
+  // cells. Larger cells cost more distance checks, never a missed pair.
   std::array<long, 3> dims{1, 1, 1};
   for (int d = 0; d < Dim; ++d) {
     if (n == 0 || hi[d] < lo[d]) {
@@ -118,7 +124,7 @@ void NeighborList<Dim>::makeGrid(const std::vector<Vec<Dim>>& x) {
     hi[d] = std::min(hi[d], 1e150);
   }
   const double max_cells = std::max(8.0 * static_cast<double>(n), 4096.0);
-  double hc = h;
+  double hc = h / kCellsPerCutoff;
   for (int attempt = 0; attempt < 64; ++attempt) {
     double total = 1.0;
     for (int d = 0; d < Dim; ++d) total *= std::floor((hi[d] - lo[d]) / hc) + 1.0;
@@ -173,43 +179,77 @@ void NeighborList<Dim>::build(const Particles<Dim>& particles, const std::vector
   makeGrid(x);
   const auto& dims = dims_;
 
-  // Visits every candidate j of particle i in a fixed order and calls f(j) for |r_ij| < h,
-  // and cell_done() after each cell.
+  // Visits every candidate j of particle i in a fixed order and calls f(j, |r_ij| < h) for
+  // each (the callers add the flag instead of branching on it: about half the candidates
+  // are in, a branch the processor cannot predict), and cell_done() after each cell. The candidates
+  // are the cells, within kCellsPerCutoff lines of i's, that the disc of radius h around i reaches:
+  // a line of cells (fixed y, z) whose nearest edge is g away from x_i needs only the x-extent
+  // ±sqrt(h² − g²). With cells of h/2 that is ~45 % fewer distance checks than the 3^Dim cells of
+  // side h. The bounds are widened by a margin far above rounding, so no pair closer than h is ever
+  // left out.
+  const double margin = 1e-7 * h;
   auto visit = [&](std::size_t i, auto&& f, auto&& cell_done) {
+    const Vec<Dim>& xi = x[i];
+    if (!xi.allFinite()) return;  // no distance to it is < h
     std::array<long, 3> ci{0, 0, 0};
-    for (int d = 0; d < Dim; ++d) ci[d] = cellCoord(x[i], d);
+    for (int d = 0; d < Dim; ++d) ci[d] = cellCoord(xi, d);
     std::array<long, 3> lo_c{0, 0, 0};
     std::array<long, 3> hi_c{0, 0, 0};
-    for (int d = 0; d < Dim; ++d) {
-      lo_c[d] = std::max(ci[d] - 1, 0L);
-      hi_c[d] = std::min(ci[d] + 1, dims[d] - 1);
+    for (int d = 1; d < Dim; ++d) {
+      lo_c[d] = std::max(ci[d] - kCellsPerCutoff, 0L);
+      hi_c[d] = std::min(ci[d] + kCellsPerCutoff, dims[d] - 1);
     }
-    for (long cz = lo_c[2]; cz <= hi_c[2]; ++cz)
+    // Distance from x_i to the nearest face of the cells of coordinate c along d (0 in i's
+    // own line), less the margin.
+    auto gap = [&](int d, long c) {
+      double g = 0.0;
+      if (c > ci[d]) g = lo_[d] + static_cast<double>(c) * hc_ - xi[d];
+      if (c < ci[d]) g = xi[d] - (lo_[d] + static_cast<double>(c + 1) * hc_);
+      return std::max(g - margin, 0.0);
+    };
+    for (long cz = lo_c[2]; cz <= hi_c[2]; ++cz) {
+      const double gz = Dim == 3 ? gap(2, cz) : 0.0;
       for (long cy = lo_c[1]; cy <= hi_c[1]; ++cy) {
+        const double gy = gap(1, cy);
+        const double g2 = gy * gy + gz * gz;
+        if (g2 >= h2) continue;
+        const double w = std::sqrt(h2 - g2) + margin;
+        Vec<Dim> edge = xi;
+        edge[0] = xi[0] - w;
+        const long cx_lo = cellCoord(edge, 0);
+        edge[0] = xi[0] + w;
+        const long cx_hi = cellCoord(edge, 0);
+        const std::size_t line = static_cast<std::size_t>((cz * dims[1] + cy) * dims[0]);
         if (contiguous_) {
-          // The cells lo_c[0]..hi_c[0] of this line hold one contiguous index range, and
-          // the ranges of successive lines increase: the row comes out sorted.
-          const std::size_t c = static_cast<std::size_t>((cz * dims[1] + cy) * dims[0]);
-          const std::uint32_t k_end = cell_start_[c + static_cast<std::size_t>(hi_c[0]) + 1];
-          for (std::uint32_t k = cell_start_[c + static_cast<std::size_t>(lo_c[0])]; k < k_end;
+          // The cells cx_lo..cx_hi of this line hold one contiguous index range, and the
+          // ranges of successive lines increase: the row comes out sorted.
+          const std::uint32_t k_end = cell_start_[line + static_cast<std::size_t>(cx_hi) + 1];
+          for (std::uint32_t k = cell_start_[line + static_cast<std::size_t>(cx_lo)]; k < k_end;
                ++k) {
-            if (k == i) continue;
-            if ((x[k] - x[i]).squaredNorm() < h2) f(static_cast<std::int32_t>(k));
+            f(static_cast<std::int32_t>(k), k != i && (x[k] - xi).squaredNorm() < h2);
           }
           continue;
         }
-        for (long cx = lo_c[0]; cx <= hi_c[0]; ++cx) {
-          const std::size_t c = static_cast<std::size_t>((cz * dims[1] + cy) * dims[0] + cx);
+        for (long cx = cx_lo; cx <= cx_hi; ++cx) {
+          const std::size_t c = line + static_cast<std::size_t>(cx);
           for (std::uint32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
             const std::int32_t j = cell_items_[k];
-            if (static_cast<std::size_t>(j) == i) continue;
-            if ((x[j] - x[i]).squaredNorm() < h2) f(j);
+            f(j, static_cast<std::size_t>(j) != i && (x[j] - xi).squaredNorm() < h2);
           }
           cell_done();
         }
       }
+    }
   };
   auto nothing = [] {};
+
+  const bool has_inner = inner_cutoff_ > 0.0;
+  const double h_inner = inner_cutoff_ + skin_;
+  const double h_inner2 = h_inner * h_inner;
+  auto inner = [&](std::size_t i, std::int32_t j) {
+    return (x[j] - x[i]).squaredNorm() < h_inner2;
+  };
+  if (has_inner) inner_start_.assign(n + 1, 0);
 
   // Two passes (count, fill) keep the lists compact and the order deterministic.
   start_.assign(n + 1, 0);
@@ -217,7 +257,7 @@ void NeighborList<Dim>::build(const Particles<Dim>& particles, const std::vector
     if (particles.kind[i] == Kind::dummy) return;
     std::uint32_t count = 0;
     visit(
-        i, [&](std::int32_t) { ++count; }, nothing);
+        i, [&](std::int32_t, bool in) { count += in ? 1u : 0u; }, nothing);
     start_[i + 1] = count;
   });
   for (std::size_t i = 0; i < n; ++i) start_[i + 1] += start_[i];
@@ -225,41 +265,51 @@ void NeighborList<Dim>::build(const Particles<Dim>& particles, const std::vector
   // Rows in index order: sums over a row then do not depend on when or on which grid the
   // list was built, so a resumed run (which rebuilds) stays bit-identical, and the passes
   // over a row read memory in increasing order. Each cell gives an increasing run (the cell
-  // list is filled in index order), so a row is sorted by merging its ≤ 3^Dim runs pairwise.
+  // list is filled in index order), so a row is sorted by merging its ≤ 5^Dim runs pairwise.
+  // Every candidate is written to a per-thread buffer and the position advances only for
+  // those within h (one slot past the row may be written): then the row is copied out.
   parallelFor(n, [&](std::size_t i) {
     if (particles.kind[i] == Kind::dummy) return;
-    std::int32_t* const row = index_.data() + start_[i];
-    std::int32_t* out = row;
-    std::array<std::uint32_t, 28> ends{};  // ends of the runs, relative to row
+    thread_local std::vector<std::int32_t> buffer;
+    const std::uint32_t size = start_[i + 1] - start_[i];
+    if (buffer.size() < size + 1) buffer.resize(2 * size + 1);
+    std::int32_t* const row = buffer.data();
+    std::uint32_t m = 0;
+    std::array<std::uint32_t, kMaxRuns> ends{};  // ends of the runs, relative to row
     int runs = 0;
     visit(
-        i, [&](std::int32_t j) { *out++ = j; },
+        i,
+        [&](std::int32_t j, bool in) {
+          row[m] = j;
+          m += in ? 1u : 0u;
+        },
         [&] {
-          const auto end = static_cast<std::uint32_t>(out - row);
-          if (end > (runs ? ends[runs - 1] : 0u)) ends[runs++] = end;
+          if (m > (runs ? ends[runs - 1] : 0u)) ends[runs++] = m;
         });
     mergeRuns(row, ends.data(), runs);
-  });
-  if (inner_cutoff_ > 0.0) {
-    // The inner rows: the full rows filtered by |r| < inner cutoff + skin (build positions),
-    // so in the same increasing order.
-    const double h_inner = inner_cutoff_ + skin_;
-    const double h_inner2 = h_inner * h_inner;
-    auto inner = [&](std::size_t i, std::int32_t j) {
-      return (x[j] - x[i]).squaredNorm() < h_inner2;
-    };
-    inner_start_.assign(n + 1, 0);
-    parallelFor(n, [&](std::size_t i) {
+    std::copy(row, row + size, index_.data() + start_[i]);
+    if (has_inner) {  // the inner row's length, from the row while it is in cache
       std::uint32_t count = 0;
-      for (const auto* j = begin(i); j != end(i); ++j) count += inner(i, *j) ? 1u : 0u;
+      for (std::uint32_t k = 0; k < size; ++k) count += inner(i, row[k]) ? 1u : 0u;
       inner_start_[i + 1] = count;
-    });
+    }
+  });
+  if (has_inner) {
+    // The inner rows: the full rows filtered by |r| < inner cutoff + skin (build positions),
+    // so in the same increasing order; written without a branch, as above.
     for (std::size_t i = 0; i < n; ++i) inner_start_[i + 1] += inner_start_[i];
     inner_index_.resize(inner_start_[n]);
     parallelFor(n, [&](std::size_t i) {
-      std::int32_t* out = inner_index_.data() + inner_start_[i];
-      for (const auto* j = begin(i); j != end(i); ++j)
-        if (inner(i, *j)) *out++ = *j;
+      thread_local std::vector<std::int32_t> buffer;
+      const std::uint32_t size = inner_start_[i + 1] - inner_start_[i];
+      if (size == 0) return;
+      if (buffer.size() < size + 1) buffer.resize(2 * size + 1);
+      std::uint32_t m = 0;
+      for (const auto* j = begin(i); j != end(i); ++j) {
+        buffer[m] = *j;
+        m += inner(i, *j) ? 1u : 0u;
+      }
+      std::copy(buffer.data(), buffer.data() + size, inner_index_.data() + inner_start_[i]);
     });
   }
 }

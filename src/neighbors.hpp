@@ -48,8 +48,8 @@ class NeighborList {
   void build(const Particles<Dim>& particles, const std::vector<Vec<Dim>>& at);
   /// The order that sorts the particles by the cell of a build at their current positions:
   /// order[k] is the particle that goes to place k (stable: by index within a cell). With
-  /// the particles in that order, a row's candidates are 3^(Dim-1) contiguous index ranges
-  /// in increasing order, read without the cell list's indirection and without a merge, and
+  /// the particles in that order, a row's candidates are one contiguous index range per line of
+  /// cells in increasing order, read without the cell list's indirection and without a merge, and
   /// neighbours sit close in memory for every operator and for the matrix.
   void cellOrder(const Particles<Dim>& particles, std::vector<std::int32_t>& order);
   /// Positions of the last build (the reference of the rebuild criterion).

@@ -201,7 +201,7 @@ TEST(Neighbours, InnerRowsEqualBruteForceAndAreChosenByRadius) {
   EXPECT_EQ(pnd_inner, pnd_full);
 }
 
-// 3D: up to 27 cells, so up to 27 runs to merge per row.
+// 3D: up to 125 cells of h/2, so up to 125 runs to merge per row.
 TEST(Neighbours, RandomPointsEqualBruteForceIn3D) {
   const Particles<3> p = randomPoints3D(43);
   NeighborList<3> nl(0.04, 0.01);
@@ -230,6 +230,39 @@ TEST(Neighbours, CellEdgeAndCutoffCases) {
   NeighborList<2> nl(0.08, 0.02);
   nl.build(p);
   EXPECT_EQ(listPairs(p, nl), bruteForcePairs(p, h));
+}
+
+// The candidate cells are clipped to the disc of radius h, line by line of cells: pairs at
+// h (1 − 1e−9) in every direction, from points on and off the cell edges, must all be found,
+// and those at h (1 + 1e−9) not (the margin of the clipping is 1e−7 h, far above the
+// rounding of these coordinates, and the distance test itself decides).
+TEST(Neighbours, ClippedCellsFindPairsJustInsideTheCutoffInEveryDirection) {
+  const double h = 0.1;  // cutoff 0.08 + skin 0.02; cells of h/2 = 0.05
+  Particles<2> p;
+  int k = 0;
+  for (const double x0 : {0.5, 0.525, 0.55 - 1e-15, 0.5371})
+    for (const double y0 : {0.5, 0.55, 0.5123})
+      for (int a = 0; a < 48; ++a) {
+        const double theta = 2.0 * M_PI * (a + 0.5 * (k % 2)) / 48.0;
+        // Pairs 0.15 m apart on a 24-wide grid: 3.6 m square, few enough cells that the grid
+        // keeps cells of h/2 (and the pairs' neighbours are checked too).
+        const Vec<2> c(x0 + 0.15 * (k % 24), y0 + 0.15 * (k / 24));
+        ++k;
+        const double r = (a % 2 == 0 ? 1.0 - 1e-9 : 1.0 + 1e-9) * h;
+        p.add(c, Kind::fluid, -1);
+        p.add(c + r * Vec<2>(std::cos(theta), std::sin(theta)), Kind::fluid, -1);
+      }
+  NeighborList<2> nl(0.08, 0.02);
+  nl.build(p);
+  const auto pairs = bruteForcePairs(p, h);
+  EXPECT_EQ(listPairs(p, nl), pairs);
+  EXPECT_GT(pairs.size(), 0u);
+  // And the same after sorting by cell (the contiguous path).
+  std::vector<std::int32_t> order;
+  nl.cellOrder(p, order);
+  const Particles<2> q = permuted(p, order);
+  nl.build(q);
+  EXPECT_EQ(listPairs(q, nl), bruteForcePairs(q, h));
 }
 
 TEST(Neighbours, FarFlungParticlesDoNotBlowUpTheGrid) {
