@@ -136,12 +136,12 @@ int runBench(const BenchOptions& o) {
     step_rebuilds[static_cast<std::size_t>(s - 1)] = info.neighbours_rebuilt ? 1 : 0;
     iterations += info.ppe_iterations;
     max_iterations = std::max(max_iterations, info.ppe_iterations);
-    // Bytes a Jacobi-PCG iteration streams: CSR (4-byte float value + 4-byte column per
-    // off-diagonal entry, 4-byte row start, 8-byte diagonal) and the vector passes (x, r,
-    // z, q, d, 1/diag: 19 doubles per row).
+    // Bytes a Jacobi-PCG iteration streams: CSR (4-byte float value + 2-byte column offset,
+    // or 4-byte column when wide, per off-diagonal entry, 4-byte row start, 8-byte diagonal)
+    // and the vector passes (x, r, z, q, d, 1/diag: 19 doubles per row).
     const CsrMatrix& a = solver.lastMatrix();
     solve_bytes += static_cast<double>(info.ppe_iterations + 1) *
-                   (8.0 * static_cast<double>(a.val.size()) +
+                   ((a.wide ? 8.0 : 6.0) * static_cast<double>(a.entries()) +
                     (4.0 + 8.0 + 19.0 * 8.0) * static_cast<double>(a.rows));
     if (s % sample_every == 0) {
       const double tp = omp_get_wtime();
@@ -185,8 +185,9 @@ int runBench(const BenchOptions& o) {
   }
   std::printf("  %-32s %8.3f s  %5.1f %%\n", "other", wall - accounted,
               100.0 * (wall - accounted) / wall);
-  std::printf("CG iterations per step: mean %.1f, max %d\n",
-              static_cast<double>(iterations) / o.steps, max_iterations);
+  std::printf("CG iterations per step: mean %.1f, max %d; matrix columns as %s\n",
+              static_cast<double>(iterations) / o.steps, max_iterations,
+              solver.lastMatrix().wide ? "32-bit indices" : "16-bit offsets");
   std::printf("time per step: %.3f ms\n", 1e3 * wall / o.steps);
   std::printf("peak memory: %.0f MB, %.0f bytes per particle\n", memory / 1e6, memory / n);
   std::printf("solve bandwidth: %.2f GB/s; triad bandwidth %.2f GB/s; roofline ratio %.2f\n",
@@ -237,6 +238,7 @@ int runBench(const BenchOptions& o) {
   j["triad_bandwidth"] = bandwidth;
   j["solve_bandwidth"] = solve_bandwidth;
   j["roofline_ratio"] = solve_bandwidth / bandwidth;
+  j["ppe_columns_wide"] = solver.lastMatrix().wide;
   for (const auto& r : rows) j["phases"][r.name] = r.seconds;
   if (!tenths.empty()) {
     j["step_seconds_median_by_tenth"] = tenths;

@@ -35,7 +35,7 @@ template <int Dim>
 void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
                        const std::vector<std::int32_t>& unknown_of,
                        const std::vector<std::int32_t>& particle_of, const PpeCoefficients& coef,
-                       CsrMatrix& a) {
+                       CsrMatrix& a, std::int64_t max_offset) {
   const std::size_t n = particle_of.size();
   const double c = 2.0 * Dim / (coef.lambda0 * coef.pnd0_large);
   const double re = coef.re_large;
@@ -46,18 +46,33 @@ void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
   // (inSupport, the one weightFromSquared applies, src/kernel.hpp), so that
   // pass 2 fills every slot pass 1 counted (w itself may round to 0 when r² is within an ulp
   // of r_e²: the entry is then a harmless 0, not a slot left with the previous step's value).
-  // Pass 1: row lengths (unknown neighbours within r_e).
-  parallelFor(n, [&](std::size_t row) {
+  // Pass 1: row lengths (unknown neighbours within r_e), and the largest |column − row|,
+  // which decides whether 16-bit offsets can hold the columns.
+  const double span = parallelMax(n, 0.0, [&](std::size_t row) {
     const std::size_t i = static_cast<std::size_t>(particle_of[row]);
     std::uint32_t count = 0;
+    std::int64_t far = 0;
     for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
-      if (unknown_of[*j] < 0) continue;
-      if (inSupport((p.position[*j] - p.position[i]).squaredNorm(), re)) ++count;
+      const std::int32_t u = unknown_of[*j];
+      if (u < 0) continue;
+      if (inSupport((p.position[*j] - p.position[i]).squaredNorm(), re)) {
+        ++count;
+        far =
+            std::max(far, std::abs(static_cast<std::int64_t>(u) - static_cast<std::int64_t>(row)));
+      }
     }
     a.start[row + 1] = count;
+    return static_cast<double>(far);
   });
   for (std::size_t row = 0; row < n; ++row) a.start[row + 1] += a.start[row];
-  a.col.resize(a.start[n]);
+  a.wide = span > static_cast<double>(std::min(max_offset, CsrMatrix::kMaxOffset));
+  if (a.wide) {
+    a.col_wide.resize(a.start[n]);
+    std::vector<std::int16_t>().swap(a.offset);
+  } else {
+    a.offset.resize(a.start[n]);
+    std::vector<std::int32_t>().swap(a.col_wide);
+  }
   a.val.resize(a.start[n]);
   // Pass 2: values. The entry c w_ij is rounded to float once, and the diagonal sums the
   // rounded value, so that the row sum stays exactly the shift (for a Dirichlet neighbour,
@@ -74,7 +89,10 @@ void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
       if (unknown_of[*j] >= 0) {
         const float entry = static_cast<float>(c * w);
         diag += static_cast<double>(entry);
-        a.col[k] = unknown_of[*j];
+        if (a.wide)
+          a.col_wide[k] = unknown_of[*j];
+        else
+          a.offset[k] = static_cast<std::int16_t>(unknown_of[*j] - static_cast<std::int32_t>(row));
         a.val[k] = -entry;
         ++k;
       } else {
@@ -197,7 +215,7 @@ void CoarseCorrection::setup(const CsrMatrix& a, const std::vector<std::int32_t>
       const std::size_t i = static_cast<std::size_t>(members[m]);
       add(static_cast<std::int32_t>(g), a.diag[i]);
       for (std::uint32_t k = a.start[i]; k < a.start[i + 1]; ++k)
-        add(aggregate_of[static_cast<std::size_t>(a.col[k])], static_cast<double>(a.val[k]));
+        add(aggregate_of[static_cast<std::size_t>(a.column(i, k))], static_cast<double>(a.val[k]));
     }
     for (const auto& entry : row) slot[static_cast<std::size_t>(entry.first)] = -1;
     std::sort(row.begin(), row.end());
@@ -258,10 +276,10 @@ template std::size_t numberUnknowns<3>(const Particles<3>&, std::vector<std::int
 template void assemblePpeMatrix<2>(const Particles<2>&, const NeighborList<2>&,
                                    const std::vector<std::int32_t>&,
                                    const std::vector<std::int32_t>&, const PpeCoefficients&,
-                                   CsrMatrix&);
+                                   CsrMatrix&, std::int64_t);
 template void assemblePpeMatrix<3>(const Particles<3>&, const NeighborList<3>&,
                                    const std::vector<std::int32_t>&,
                                    const std::vector<std::int32_t>&, const PpeCoefficients&,
-                                   CsrMatrix&);
+                                   CsrMatrix&, std::int64_t);
 
 }  // namespace greenmps

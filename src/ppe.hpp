@@ -18,24 +18,54 @@ namespace greenmps {
 /// the magnitudes of the entries as stored (and, for neighbours with P = 0 on the free
 /// surface, which have no entry, their weights in double), so a row without such neighbours
 /// sums to exactly the shift: the float entries are a Laplacian with weights perturbed by at
-/// most 2⁻²⁴ relative (docs/performance.md), not a perturbation of the compressibility. The
-/// SpMV streams 8 bytes per off-diagonal entry instead of 12.
+/// most 2⁻²⁴ relative (docs/performance.md), not a perturbation of the compressibility.
+/// Columns are stored as 16-bit offsets from the row when every |column − row| fits (the
+/// particles are sorted by cell, so a neighbour's unknown is a few lines of cells away),
+/// else as 32-bit columns (`wide`). The SpMV streams 6 bytes per off-diagonal entry
+/// (8 when wide) instead of 12 for a double CSR.
 struct CsrMatrix {
   std::size_t rows = 0;
-  std::vector<std::uint32_t> start;  // rows + 1, into col/val
-  std::vector<std::int32_t> col;     // off-diagonal columns
-  std::vector<float> val;            // off-diagonal values
+  std::vector<std::uint32_t> start;    // rows + 1, into the entries
+  bool wide = false;                   // columns in col_wide, not offset
+  std::vector<std::int16_t> offset;    // column − row of each off-diagonal entry (!wide)
+  std::vector<std::int32_t> col_wide;  // column of each off-diagonal entry (wide)
+  std::vector<float> val;              // off-diagonal values
   std::vector<double> diag;
 
+  static constexpr std::int64_t kMaxOffset = 32767;
+  std::size_t entries() const { return val.size(); }
+  /// Column of entry k of row i.
+  std::int32_t column(std::size_t i, std::uint32_t k) const {
+    return wide ? col_wide[k] : static_cast<std::int32_t>(i) + offset[k];
+  }
   /// y = A x, rows in parallel.
   void multiply(const std::vector<double>& x, std::vector<double>& y) const;
-  /// (A x)_i.
+  /// (A x)_i, the entries summed in the same order whichever way the columns are stored.
+  /// Four partial sums (entries k ≡ 0, 1, 2, 3 mod 4 from the row's start) break the chain
+  /// of dependent additions; they are combined in a fixed order.
   double rowTimes(std::size_t i, const std::vector<double>& x) const {
-    double s = diag[i] * x[i];
-    for (std::uint32_t k = start[i]; k < start[i + 1]; ++k)
-      s += static_cast<double>(val[k]) * x[static_cast<std::size_t>(col[k])];
-    return s;
+    const std::uint32_t begin = start[i], end = start[i + 1];
+    if (!wide) {
+      const double* xi = x.data() + i;
+      return diag[i] * x[i] + sum4(begin, end, [&](std::uint32_t k) { return xi[offset[k]]; });
+    }
+    return diag[i] * x[i] + sum4(begin, end, [&](std::uint32_t k) {
+             return x[static_cast<std::size_t>(col_wide[k])];
+           });
   }
+
+ private:
+  template <class X>
+  double sum4(std::uint32_t begin, std::uint32_t end, X&& xk) const {
+    double s[4] = {0.0, 0.0, 0.0, 0.0};
+    std::uint32_t k = begin;
+    for (; k + 4 <= end; k += 4)
+      for (int m = 0; m < 4; ++m) s[m] += static_cast<double>(val[k + m]) * xk(k + m);
+    for (int m = 0; k < end; ++k, ++m) s[m] += static_cast<double>(val[k]) * xk(k);
+    return (s[0] + s[1]) + (s[2] + s[3]);
+  }
+
+ public:
 };
 
 struct PpeCoefficients {
@@ -56,12 +86,14 @@ std::size_t numberUnknowns(const Particles<Dim>& p, std::vector<std::int32_t>& u
 ///   A_ii = c Σ_{j ∈ fluid ∪ wall} w_ij + α_c ρ/Δt²,   A_ij = −c w_ij (j an unknown),
 /// with c = 2d / (λ0 pnd0). Dummy neighbours are left out of the Laplacian; free-surface
 /// neighbours enter only the diagonal (P_j = 0). Symmetric since w_ij = w_ji, positive
-/// definite since the shift is > 0 and the rest is diagonally dominant.
+/// definite since the shift is > 0 and the rest is diagonally dominant. Columns are stored
+/// as offsets when every |column − row| ≤ max_offset (at most CsrMatrix::kMaxOffset; a
+/// smaller value lets tests force the wide storage).
 template <int Dim>
 void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
                        const std::vector<std::int32_t>& unknown_of,
                        const std::vector<std::int32_t>& particle_of, const PpeCoefficients& coef,
-                       CsrMatrix& a);
+                       CsrMatrix& a, std::int64_t max_offset = CsrMatrix::kMaxOffset);
 
 struct CgResult {
   int iterations = 0;

@@ -6,6 +6,7 @@
 #include <Eigen/Sparse>
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <random>
 
 #include "geometry.hpp"
@@ -31,7 +32,7 @@ struct PpeFixture {
     for (std::size_t i = 0; i < a.rows; ++i) {
       t.emplace_back(static_cast<int>(i), static_cast<int>(i), a.diag[i]);
       for (std::uint32_t k = a.start[i]; k < a.start[i + 1]; ++k)
-        t.emplace_back(static_cast<int>(i), a.col[k], static_cast<double>(a.val[k]));
+        t.emplace_back(static_cast<int>(i), a.column(i, k), static_cast<double>(a.val[k]));
     }
     Eigen::SparseMatrix<double> m(static_cast<long>(a.rows), static_cast<long>(a.rows));
     m.setFromTriplets(t.begin(), t.end());
@@ -354,4 +355,91 @@ TEST(Solver, RestoreAtTheListOriginContinuesBitForBit) {
   EXPECT_EQ(a.position, b.position);
   EXPECT_EQ(a.pressure, b.pressure);
   EXPECT_THROW(resumed.restore(b, 0.0, std::vector<Vec<2>>(3)), std::invalid_argument);
+}
+
+namespace {
+/// A fully wet lattice block (every particle an unknown), its lists and the PPE coefficients
+/// of a 0.01 m lattice; `order` puts particle order[k] at place k.
+struct LatticePpe {
+  Particles<2> p;
+  NeighborList<2> nl{0.04, 0.003};
+  std::vector<std::int32_t> unknown_of, particle_of;
+  PpeCoefficients coef;
+  LatticePpe(int nx, int ny, const std::vector<std::int32_t>& order) {
+    const Particles<2> block = test::fluidBlock(nx, ny, 0.01);
+    for (const auto k : order) p.add(block.position[static_cast<std::size_t>(k)], Kind::fluid, -1);
+    for (std::size_t k = 0; k < order.size(); ++k) p.id[k] = order[k];
+    nl.build(p);
+    numberUnknowns(p, unknown_of, particle_of);
+    coef.re_large = 0.04;
+    const auto c = latticeConstants<2>(0.04, 0.01);
+    coef.lambda0 = c.lambda0;
+    coef.pnd0_large = c.pnd0;
+    coef.compressibility = 1000.0 * 1e-8 / (1e-4 * 1e-4);
+  }
+};
+std::vector<std::int32_t> identityOrder(std::size_t n) {
+  std::vector<std::int32_t> order(n);
+  for (std::size_t k = 0; k < n; ++k) order[k] = static_cast<std::int32_t>(k);
+  return order;
+}
+}  // namespace
+
+// The 16-bit column offsets and the 32-bit columns hold the same matrix, and the SpMV sums a
+// row in the same order either way: the products are equal bit for bit.
+TEST(Ppe, NarrowAndWideColumnsGiveTheSameProductBitForBit) {
+  LatticePpe f(40, 30, identityOrder(1200));
+  CsrMatrix narrow, wide;
+  assemblePpeMatrix(f.p, f.nl, f.unknown_of, f.particle_of, f.coef, narrow);
+  assemblePpeMatrix(f.p, f.nl, f.unknown_of, f.particle_of, f.coef, wide, /*max_offset=*/10);
+  ASSERT_FALSE(narrow.wide);  // a row's neighbours are ±4 lattice rows of 40: offsets ≤ 164
+  ASSERT_TRUE(wide.wide);
+  ASSERT_EQ(narrow.entries(), wide.entries());
+  EXPECT_EQ(narrow.offset.size(), narrow.entries());
+  EXPECT_TRUE(narrow.col_wide.empty());
+  EXPECT_TRUE(wide.offset.empty());
+  for (std::size_t i = 0; i < narrow.rows; ++i)
+    for (std::uint32_t k = narrow.start[i]; k < narrow.start[i + 1]; ++k)
+      ASSERT_EQ(narrow.column(i, k), wide.column(i, k)) << i;
+  EXPECT_EQ(narrow.val, wide.val);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::vector<double> x(narrow.rows), y_narrow, y_wide;
+  for (auto& v : x) v = n(rng);
+  narrow.multiply(x, y_narrow);
+  wide.multiply(x, y_wide);
+  EXPECT_EQ(y_narrow, y_wide);
+}
+
+// Particles far from cell order (a shuffled lattice of 34 000, so neighbours' unknowns lie
+// up to n apart) get the wide storage by themselves, and hold the same matrix as the sorted
+// lattice, entry by entry through the particle ids.
+TEST(Ppe, ColumnsTooFarForOffsetsAreStoredWide) {
+  const int nx = 200, ny = 170;
+  std::vector<std::int32_t> order = identityOrder(nx * ny);
+  std::mt19937 rng(5);
+  std::shuffle(order.begin(), order.end(), rng);
+  LatticePpe shuffled(nx, ny, order);
+  LatticePpe sorted(nx, ny, identityOrder(nx * ny));
+  CsrMatrix a_shuffled, a_sorted;
+  assemblePpeMatrix(shuffled.p, shuffled.nl, shuffled.unknown_of, shuffled.particle_of,
+                    shuffled.coef, a_shuffled);
+  assemblePpeMatrix(sorted.p, sorted.nl, sorted.unknown_of, sorted.particle_of, sorted.coef,
+                    a_sorted);
+  EXPECT_TRUE(a_shuffled.wide);
+  EXPECT_FALSE(a_sorted.wide);  // offsets ≤ 4 rows of 200 + 4
+  ASSERT_EQ(a_shuffled.entries(), a_sorted.entries());
+  // Row of particle id q in each, as (column's id → value).
+  auto row = [](const LatticePpe& f, const CsrMatrix& a, std::size_t r) {
+    std::map<std::int32_t, float> m;
+    for (std::uint32_t k = a.start[r]; k < a.start[r + 1]; ++k)
+      m[f.p.id[static_cast<std::size_t>(f.particle_of[a.column(r, k)])]] = a.val[k];
+    return m;
+  };
+  for (std::size_t r = 0; r < a_shuffled.rows; r += 97) {
+    const auto q = static_cast<std::size_t>(shuffled.p.id[shuffled.particle_of[r]]);
+    ASSERT_EQ(row(shuffled, a_shuffled, r), row(sorted, a_sorted, q)) << "id " << q;
+    // The diagonal sums the same terms in another order: equal to rounding.
+    EXPECT_NEAR(a_shuffled.diag[r], a_sorted.diag[q], 1e-12 * a_sorted.diag[q]);
+  }
 }
