@@ -112,7 +112,8 @@ struct MethodConfig {
   int ppe_max_failures = 20;  // stop after this many consecutive unconverged PPEs; 0 = never
   std::string ppe_preconditioner = "two-level";  // "two-level" | "jacobi" | "none"
   double ppe_coarse_size = 4.0;                  // two-level: side of the aggregation cells [l0]
-  double neighbor_skin = 0.3;                    // Verlet skin [l0]
+  int ppe_coarse_reuse = 4;    // two-level: steps one coarse operator (A_c and factor) serves
+  double neighbor_skin = 0.3;  // Verlet skin [l0]
   // Particle order in memory: "cell" (sorted by the neighbour grid's cell at every list
   // rebuild) or "input" (the builder's order, kept). Changes only the rounding of sums.
   std::string particle_order = "cell";

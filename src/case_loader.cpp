@@ -234,7 +234,7 @@ void readMethod(const TableReader& top, MethodConfig& m) {
        "surface_delta",     "wall_surface",       "surface_hysteresis", "negative_pressure",
        "dummy_in_gradient", "collision",          "collision_distance", "collision_restitution",
        "ppe_tolerance",     "ppe_max_iterations", "ppe_max_failures",   "ppe_preconditioner",
-       "ppe_coarse_size",   "neighbor_skin",      "particle_order"});
+       "ppe_coarse_size",   "ppe_coarse_reuse",   "neighbor_skin",      "particle_order"});
   m.re_small = r.number("re_small", m.re_small, in(1.5, 5.0, "[]"));
   Range re_large_range = in(m.re_small, 6.0, "[]");
   re_large_range.lo_name = "method.re_small";
@@ -264,6 +264,7 @@ void readMethod(const TableReader& top, MethodConfig& m) {
   m.ppe_preconditioner =
       r.choice("ppe_preconditioner", m.ppe_preconditioner, {"jacobi", "two-level", "none"});
   m.ppe_coarse_size = r.number("ppe_coarse_size", m.ppe_coarse_size, in(1.0, 64.0, "[]"));
+  m.ppe_coarse_reuse = r.integer("ppe_coarse_reuse", m.ppe_coarse_reuse, 1, 1000);
   m.neighbor_skin = r.number("neighbor_skin", m.neighbor_skin, in(0.0, 2.0, "[]"));
   m.particle_order = r.choice("particle_order", m.particle_order, {"cell", "input"});
 }

@@ -97,6 +97,7 @@ void writeMethod(std::ostream& os, const MethodConfig& m) {
      << "ppe_max_failures = " << m.ppe_max_failures << "\n"
      << "ppe_preconditioner = " << str(m.ppe_preconditioner) << "\n"
      << "ppe_coarse_size = " << num(m.ppe_coarse_size) << "\n"
+     << "ppe_coarse_reuse = " << m.ppe_coarse_reuse << "\n"
      << "neighbor_skin = " << num(m.neighbor_skin) << "\n"
      << "particle_order = " << str(m.particle_order) << "\n\n";
 }

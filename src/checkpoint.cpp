@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <type_traits>
 #include <vector>
@@ -25,7 +26,8 @@ namespace fs = std::filesystem;
 static_assert(std::endian::native == std::endian::little, "checkpoints assume little-endian");
 
 constexpr char kMagic[8] = {'G', 'M', 'P', 'S', 'C', 'K', 'P', 'T'};
-constexpr std::uint32_t kVersion = 2;  // 2: the neighbour lists' build positions
+// 2: the neighbour lists' build positions; 3: the kept coarse operator.
+constexpr std::uint32_t kVersion = 3;
 constexpr std::uint32_t kDim = 2;
 constexpr std::size_t kHeaderBytes =
     sizeof kMagic + 2 * sizeof(std::uint32_t) + sizeof(std::uint64_t);
@@ -117,8 +119,26 @@ RunState getState(Reader& r) {
   return s;
 }
 
+template <class T>
+void putVector(Writer& w, const std::vector<T>& v) {
+  w.put<std::uint64_t>(v.size());
+  w.putRaw(static_cast<const void*>(v.data()), v.size() * sizeof(T));
+}
+
+template <class T>
+std::vector<T> getVector(Reader& r) {
+  const auto n = r.get<std::uint64_t>();
+  std::vector<T> v;
+  // The size is checked against the bytes left before anything is allocated.
+  if (n > std::numeric_limits<std::uint64_t>::max() / sizeof(T)) r.take(n);  // throws
+  const char* bytes = r.take(n * sizeof(T));
+  v.resize(n);
+  std::memcpy(static_cast<void*>(v.data()), bytes, n * sizeof(T));
+  return v;
+}
+
 std::string encode(const CaseConfig& config, const RunState& state, const Particles<2>& particles,
-                   const std::vector<Vec<2>>& list_origin) {
+                   const std::vector<Vec<2>>& list_origin, const CoarseOperatorState& coarse) {
   Writer payload;
   const std::string text = checkpointCaseText(config);
   payload.putString(config.name);
@@ -140,6 +160,14 @@ std::string encode(const CaseConfig& config, const RunState& state, const Partic
   payload.putString("list_origin");
   payload.put<std::uint64_t>(list_origin.size());
   payload.putRaw(static_cast<const void*>(list_origin.data()), list_origin.size() * sizeof(Vec<2>));
+  payload.putString("coarse");
+  payload.put<std::int64_t>(coarse.age);
+  putVector(payload, coarse.lo);
+  putVector(payload, coarse.dims);
+  putVector(payload, coarse.table);
+  putVector(payload, coarse.outer);
+  putVector(payload, coarse.inner);
+  putVector(payload, coarse.values);
   Writer file;
   file.putRaw(kMagic, sizeof kMagic);
   file.put(kVersion);
@@ -198,6 +226,31 @@ Checkpoint decode(const std::string& bytes, const fs::path& file) {
   c.list_origin.resize(n);
   std::memcpy(static_cast<void*>(c.list_origin.data()), r.take(n * sizeof(Vec<2>)),
               n * sizeof(Vec<2>));
+  if (r.getString() != "coarse") throw CheckpointError(where + "no coarse operator section");
+  const auto age = r.get<std::int64_t>();
+  if (age < 0 || age > std::numeric_limits<int>::max())
+    throw CheckpointError(where + "coarse operator age " + std::to_string(age) + " out of range");
+  c.coarse.age = static_cast<int>(age);
+  c.coarse.lo = getVector<std::int64_t>(r);
+  c.coarse.dims = getVector<std::int64_t>(r);
+  c.coarse.table = getVector<std::int32_t>(r);
+  c.coarse.outer = getVector<std::int32_t>(r);
+  c.coarse.inner = getVector<std::int32_t>(r);
+  c.coarse.values = getVector<double>(r);
+  if (c.coarse.age > 0 &&
+      (c.coarse.lo.size() != kDim || c.coarse.dims.size() != kDim || c.coarse.outer.empty() ||
+       static_cast<std::uint64_t>(c.coarse.outer.back()) != c.coarse.inner.size() ||
+       c.coarse.inner.size() != c.coarse.values.size()))
+    throw CheckpointError(where + "damaged coarse operator section");
+  if (c.coarse.age > 0) {
+    const auto& outer = c.coarse.outer;
+    const auto columns = static_cast<std::int64_t>(outer.size() - 1);
+    bool valid = outer.front() == 0;
+    for (std::size_t k = 0; k + 1 < outer.size() && valid; ++k) valid = outer[k] <= outer[k + 1];
+    for (const std::int32_t i : c.coarse.inner) valid = valid && i >= 0 && i < columns;
+    for (const std::int32_t g : c.coarse.table) valid = valid && g >= -1 && g < columns;
+    if (!valid) throw CheckpointError(where + "damaged coarse operator section");
+  }
   if (!r.done()) throw CheckpointError(where + "unexpected data after the particle fields");
   if (c.particles.owned + c.particles.ghost != n)
     throw CheckpointError(where + "owned + ghost != particle count");
@@ -230,11 +283,12 @@ std::string checkpointCaseText(const CaseConfig& config) {
 }
 
 void writeCheckpoint(const fs::path& dir, const CaseConfig& config, const RunState& state,
-                     const Particles<2>& particles, const std::vector<Vec<2>>& list_origin) {
+                     const Particles<2>& particles, const std::vector<Vec<2>>& list_origin,
+                     const CoarseOperatorState& coarse) {
   if (list_origin.size() != particles.size())
     throw CheckpointError(dir.string() + ": " + std::to_string(list_origin.size()) +
                           " list positions for " + std::to_string(particles.size()) + " particles");
-  const std::string bytes = encode(config, state, particles, list_origin);
+  const std::string bytes = encode(config, state, particles, list_origin, coarse);
   const fs::path tmp = dir / "state.bin.tmp";
   const fs::path current = dir / "state.bin";
   const fs::path previous = dir / "previous.bin";

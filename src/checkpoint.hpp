@@ -8,6 +8,7 @@
 #include <string>
 
 #include "case_config.hpp"
+#include "coarse_state.hpp"
 #include "particles.hpp"
 
 namespace greenmps {
@@ -52,6 +53,9 @@ struct Checkpoint {
   // resumed solver builds its lists there (MpsSolver::restore), so the rebuild schedule and
   // the particle order it sets stay the uninterrupted run's.
   std::vector<Vec<2>> list_origin;
+  // The two-level preconditioner's kept coarse operator (MpsSolver::coarseState), which the
+  // resumed solver goes on with until the step that would set up a new one.
+  CoarseOperatorState coarse;
 };
 
 /// The case as the checkpoint compares it: caseToToml() with the checkpoint intervals
@@ -64,7 +68,8 @@ std::string checkpointCaseText(const CaseConfig& config);
 /// Throws CheckpointError on an I/O error.
 void writeCheckpoint(const std::filesystem::path& dir, const CaseConfig& config,
                      const RunState& state, const Particles<2>& particles,
-                     const std::vector<Vec<2>>& list_origin);
+                     const std::vector<Vec<2>>& list_origin,
+                     const CoarseOperatorState& coarse = {});
 
 /// Reads DIR/state.bin, or DIR/previous.bin when state.bin is missing or damaged (bad magic,
 /// version, size or checksum). Throws CheckpointError when neither is usable.

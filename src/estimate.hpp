@@ -22,7 +22,9 @@ struct ResourceEstimate {
   double largest_particles = 0.0;   // how many
   int largest_line = 0;             // its line in the case file
 };
-inline constexpr double kBytesPerParticle = 1500.0;  // measured 1.3 kB (docs/reliability.md)
+// Measured: 1.3 kB on small runs (fixed overheads, docs/reliability.md), 1.10–1.16 kB by the
+// bench from 46 000 to 700 000 particles (docs/performance.md); 1.5 kB keeps a margin.
+inline constexpr double kBytesPerParticle = 1500.0;
 inline constexpr double kBytesPerLatticeNode = 16.0;
 inline constexpr double kParticleStepsPerThreadSecond = 2.0e5;
 ResourceEstimate estimateResources(const CaseConfig& config);

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "parallel.hpp"
 
@@ -157,26 +158,60 @@ void NeighborList<Dim>::makeGrid(const std::vector<Vec<Dim>>& x) {
 }
 
 template <int Dim>
-void NeighborList<Dim>::cellOrder(const Particles<Dim>& particles,
+bool NeighborList<Dim>::cellOrder(const Particles<Dim>& particles,
                                   std::vector<std::int32_t>& order) {
   makeGrid(particles.position);
+  ordered_grid_ = true;
   order.resize(particles.size());
   if (contiguous_) {
     for (std::size_t k = 0; k < order.size(); ++k) order[k] = static_cast<std::int32_t>(k);
-  } else {
-    std::copy(cell_items_.begin(), cell_items_.end(), order.begin());
+    return false;
   }
+  std::copy(cell_items_.begin(), cell_items_.end(), order.begin());
+  return true;
 }
 
 template <int Dim>
 void NeighborList<Dim>::build(const Particles<Dim>& particles, const std::vector<Vec<Dim>>& at) {
+  built_at_ = at;
+  makeGrid(built_at_);
+  fillRows(particles);
+}
+
+template <int Dim>
+void NeighborList<Dim>::buildFromCellOrder(const Particles<Dim>& particles) {
+  if (!ordered_grid_ || cell_of_.size() != particles.size())
+    throw std::logic_error(
+        "NeighborList::buildFromCellOrder without a cellOrder() of these "
+        "particles before it");
+  // The permuted particles fill the same cells in cell order: the cell ranges (cell_start_)
+  // are unchanged and each cell's particles are now contiguous.
+  built_at_ = particles.position;
+  contiguous_ = true;
+  fillRows(particles);
+}
+
+namespace {
+
+/// A per-thread buffer of at least `size` + 1 entries, for the branch-free fills: every
+/// candidate is written and the position advances only for those kept, so one slot past
+/// the row may be written.
+std::int32_t* rowBuffer(std::size_t size) {
+  thread_local std::vector<std::int32_t> buffer;
+  if (buffer.size() < size + 1) buffer.resize(2 * size + 1);
+  return buffer.data();
+}
+
+}  // namespace
+
+template <int Dim>
+void NeighborList<Dim>::fillRows(const Particles<Dim>& particles) {
   const std::size_t n = particles.size();
   const double h = cutoff_ + skin_;
   const double h2 = h * h;
   ++builds_;
-  built_at_ = at;
+  ordered_grid_ = false;
   const auto& x = built_at_;
-  makeGrid(x);
   const auto& dims = dims_;
 
   // Visits every candidate j of particle i in a fixed order and calls f(j, |r_ij| < h) for
@@ -262,18 +297,16 @@ void NeighborList<Dim>::build(const Particles<Dim>& particles, const std::vector
   });
   for (std::size_t i = 0; i < n; ++i) start_[i + 1] += start_[i];
   index_.resize(start_[n]);
-  // Rows in index order: sums over a row then do not depend on when or on which grid the
-  // list was built, so a resumed run (which rebuilds) stays bit-identical, and the passes
+  // Rows in index order: sums over a row then do not depend on the grid the list was built
+  // on (a resumed run builds at the restored origin on a grid of its own), and the passes
   // over a row read memory in increasing order. Each cell gives an increasing run (the cell
   // list is filled in index order), so a row is sorted by merging its ≤ 5^Dim runs pairwise.
-  // Every candidate is written to a per-thread buffer and the position advances only for
-  // those within h (one slot past the row may be written): then the row is copied out.
+  // Every candidate is written to a per-thread buffer (rowBuffer) and the position advances
+  // only for those within h: then the row is copied out.
   parallelFor(n, [&](std::size_t i) {
     if (particles.kind[i] == Kind::dummy) return;
-    thread_local std::vector<std::int32_t> buffer;
     const std::uint32_t size = start_[i + 1] - start_[i];
-    if (buffer.size() < size + 1) buffer.resize(2 * size + 1);
-    std::int32_t* const row = buffer.data();
+    std::int32_t* const row = rowBuffer(size);
     std::uint32_t m = 0;
     std::array<std::uint32_t, kMaxRuns> ends{};  // ends of the runs, relative to row
     int runs = 0;
@@ -300,16 +333,15 @@ void NeighborList<Dim>::build(const Particles<Dim>& particles, const std::vector
     for (std::size_t i = 0; i < n; ++i) inner_start_[i + 1] += inner_start_[i];
     inner_index_.resize(inner_start_[n]);
     parallelFor(n, [&](std::size_t i) {
-      thread_local std::vector<std::int32_t> buffer;
       const std::uint32_t size = inner_start_[i + 1] - inner_start_[i];
       if (size == 0) return;
-      if (buffer.size() < size + 1) buffer.resize(2 * size + 1);
+      std::int32_t* const row = rowBuffer(size);
       std::uint32_t m = 0;
       for (const auto* j = begin(i); j != end(i); ++j) {
-        buffer[m] = *j;
+        row[m] = *j;
         m += inner(i, *j) ? 1u : 0u;
       }
-      std::copy(buffer.data(), buffer.data() + size, inner_index_.data() + inner_start_[i]);
+      std::copy(row, row + size, inner_index_.data() + inner_start_[i]);
     });
   }
 }

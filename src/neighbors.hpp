@@ -50,8 +50,13 @@ class NeighborList {
   /// order[k] is the particle that goes to place k (stable: by index within a cell). With
   /// the particles in that order, a row's candidates are one contiguous index range per line of
   /// cells in increasing order, read without the cell list's indirection and without a merge, and
-  /// neighbours sit close in memory for every operator and for the matrix.
-  void cellOrder(const Particles<Dim>& particles, std::vector<std::int32_t>& order);
+  /// neighbours sit close in memory for every operator and for the matrix. Returns false when
+  /// the particles are already in that order (order is then the identity).
+  bool cellOrder(const Particles<Dim>& particles, std::vector<std::int32_t>& order);
+  /// Unconditional rebuild right after the particles were permuted by the order of the last
+  /// cellOrder() and not moved: that call's grid holds them in cell order, so the build uses
+  /// it instead of binning them again. Throws std::logic_error without such a call before.
+  void buildFromCellOrder(const Particles<Dim>& particles);
   /// Positions of the last build (the reference of the rebuild criterion).
   const std::vector<Vec<Dim>>& origin() const { return built_at_; }
 
@@ -78,9 +83,11 @@ class NeighborList {
 
  private:
   std::array<double, 2> twoLargestDisplacements(const Particles<Dim>& particles) const;
-  /// Grid of cells of side hc_ >= cutoff + skin over `x`, cell of every particle and the
-  /// cell list (counting sort by cell); sets contiguous_ when x is already in cell order.
+  /// Grid of cells of side hc_ >= (cutoff + skin) / 2 over `x`, cell of every particle and
+  /// the cell list (counting sort by cell); sets contiguous_ when x is already in cell order.
   void makeGrid(const std::vector<Vec<Dim>>& x);
+  /// The rows at the positions built_at_, on the grid of the last makeGrid().
+  void fillRows(const Particles<Dim>& particles);
   long cellCoord(const Vec<Dim>& x, int d) const {
     const double c = std::isfinite(x[d]) ? std::floor((x[d] - lo_[d]) / hc_) : 0.0;
     return std::clamp(static_cast<long>(c), 0L, dims_[d] - 1);
@@ -99,7 +106,8 @@ class NeighborList {
   Vec<Dim> lo_ = Vec<Dim>::Zero();
   double hc_ = 0.0;
   std::array<long, 3> dims_{1, 1, 1};
-  bool contiguous_ = false;  // particles in cell order: cell c holds [cell_start_[c], [c+1])
+  bool contiguous_ = false;    // particles in cell order: cell c holds [cell_start_[c], [c+1])
+  bool ordered_grid_ = false;  // the grid is cellOrder()'s, which the next build may reuse
   std::vector<std::uint32_t> cell_start_;
   std::vector<std::int32_t> cell_items_;
   std::vector<std::uint32_t> cell_of_;

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "kernel.hpp"
 #include "parallel.hpp"
@@ -231,6 +232,13 @@ void CoarseCorrection::setup(const CsrMatrix& a, const std::vector<std::int32_t>
     for (const auto& [b, v] : rows_[g]) ac.insertBack(b, static_cast<Eigen::Index>(g)) = v;
   }
   ac.finalize();
+  factorise();
+}
+
+void CoarseCorrection::factorise() {
+  Eigen::SparseMatrix<double>& ac = ac_;
+  const std::size_t aggregates = static_cast<std::size_t>(ac.rows());
+  const std::size_t nnz = static_cast<std::size_t>(ac.nonZeros());
   // The ordering and symbolic analysis depend only on the pattern, which stays the same over
   // most steps (particles move ~10⁻³ l0 a step): redo them only when it changes. Same pattern,
   // same ordering, so the factor is the one compute() would give.
@@ -249,7 +257,38 @@ void CoarseCorrection::setup(const CsrMatrix& a, const std::vector<std::int32_t>
   llt_.factorize(ac);
   ready_ = llt_.info() == Eigen::Success;
   rc_.resize(static_cast<Eigen::Index>(aggregates));
-  xc_.resize(static_cast<Eigen::Index>(aggregates));
+  // One slot more, always 0: the correction of rows in no aggregate (reassign()).
+  xc_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(aggregates) + 1);
+}
+
+void CoarseCorrection::reassign(const std::vector<std::int32_t>& aggregate_of,
+                                const std::vector<std::int32_t>& members,
+                                const std::vector<std::uint32_t>& member_start) {
+  if (member_start.size() != aggregates() + 1)
+    throw std::logic_error("CoarseCorrection::reassign: the aggregates of a different setup");
+  aggregate_of_ = aggregate_of;
+  members_ = members;
+  member_start_ = member_start;
+}
+
+void CoarseCorrection::saveOperator(std::vector<std::int32_t>& outer,
+                                    std::vector<std::int32_t>& inner,
+                                    std::vector<double>& values) const {
+  const auto columns = static_cast<std::size_t>(ac_.cols());
+  const auto nnz = static_cast<std::size_t>(ac_.nonZeros());
+  outer.assign(ac_.outerIndexPtr(), ac_.outerIndexPtr() + columns + 1);
+  inner.assign(ac_.innerIndexPtr(), ac_.innerIndexPtr() + nnz);
+  values.assign(ac_.valuePtr(), ac_.valuePtr() + nnz);
+}
+
+void CoarseCorrection::restoreOperator(const std::vector<std::int32_t>& outer,
+                                       const std::vector<std::int32_t>& inner,
+                                       const std::vector<double>& values) {
+  const auto columns = static_cast<Eigen::Index>(outer.empty() ? 0 : outer.size() - 1);
+  ac_ = Eigen::Map<const Eigen::SparseMatrix<double>>(columns, columns,
+                                                      static_cast<Eigen::Index>(values.size()),
+                                                      outer.data(), inner.data(), values.data());
+  factorise();
 }
 
 double CoarseCorrection::solve(const std::vector<double>& r) const {
@@ -260,8 +299,9 @@ double CoarseCorrection::solve(const std::vector<double>& r) const {
       s += r[static_cast<std::size_t>(members_[m])];
     rc_[static_cast<Eigen::Index>(g)] = s;
   });
-  xc_ = llt_.solve(rc_);
-  return rc_.dot(xc_);  // Eigen's fixed-order dot product: independent of the thread count
+  const auto m = static_cast<Eigen::Index>(aggregates);
+  xc_.head(m) = llt_.solve(rc_);
+  return rc_.dot(xc_.head(m));  // Eigen's fixed-order dot product: independent of the thread count
 }
 
 void CoarseCorrection::addTo(const std::vector<double>& r, std::vector<double>& z) const {

@@ -119,12 +119,30 @@ class CoarseCorrection {
   void setup(const CsrMatrix& a, const std::vector<std::int32_t>& aggregate_of,
              const std::vector<std::int32_t>& members,
              const std::vector<std::uint32_t>& member_start);
+  /// Keeps A_c and its factor from the last setup() (or restoreOperator()) and takes a new
+  /// restriction R for the rows of a later matrix: aggregate_of[row] in [0, aggregates()],
+  /// where aggregates() marks a row in no aggregate (its coarse correction is 0), and
+  /// `members` / `member_start` (aggregates() + 1 entries) list the other rows. For any R and
+  /// any SPD A_c the preconditioner D⁻¹ + Rᵀ A_c⁻¹ R stays SPD: an operator from a few steps
+  /// earlier (particles moved ~10⁻³ l0 a step) costs at most a few iterations, never
+  /// correctness.
+  void reassign(const std::vector<std::int32_t>& aggregate_of,
+                const std::vector<std::int32_t>& members,
+                const std::vector<std::uint32_t>& member_start);
+  /// A_c as compressed columns (symmetric, both triangles), for a checkpoint.
+  void saveOperator(std::vector<std::int32_t>& outer, std::vector<std::int32_t>& inner,
+                    std::vector<double>& values) const;
+  /// Factorises a saved A_c (the same factor as the setup() that computed it); reassign()
+  /// then gives the restriction.
+  void restoreOperator(const std::vector<std::int32_t>& outer,
+                       const std::vector<std::int32_t>& inner, const std::vector<double>& values);
+  std::size_t aggregates() const { return static_cast<std::size_t>(ac_.rows()); }
   /// Solves A_c x_c = R r and returns (R r)·x_c, which is rᵀ (Rᵀ A_c⁻¹ R r): the coarse term's
   /// share of rᵀ M⁻¹ r, so CG needs no pass over the rows for it. R r is gathered per
   /// aggregate in parallel, each aggregate's rows summed in increasing order.
   double solve(const std::vector<double>& r) const;
   /// (Rᵀ x_c)_i of the last solve().
-  double correction(std::size_t row) const { return xc_[aggregate_of_[row]]; }
+  double correction(std::size_t row) const { return xc_[aggregate_of_[row]]; }  // xc_ ends in 0
   /// z += Rᵀ A_c⁻¹ R r.
   void addTo(const std::vector<double>& r, std::vector<double>& z) const;
   bool ready() const { return ready_; }
@@ -140,6 +158,7 @@ class CoarseCorrection {
   bool analysed_ = false;
   mutable Eigen::VectorXd rc_;
   bool ready_ = false;
+  void factorise();
 };
 
 /// Preconditioned CG for SPD A; x holds the initial guess (warm start) and the result.

@@ -195,7 +195,8 @@ class RunLoop {
   void buildOrRestore();
   void writeHeader();
   void openSeries();
-  void reinitialize(double solver_time, const std::vector<Vec<2>>& list_origin);
+  void reinitialize(double solver_time, const std::vector<Vec<2>>& list_origin,
+                    const CoarseOperatorState* coarse = nullptr);
   void sample(double t);
   void snapshot(double t);
   void checkpoint(const char* why);
@@ -293,17 +294,18 @@ void RunLoop::buildOrRestore() {
   }
   solver_.emplace(config_);
   if (resumed_)
-    reinitialize(st_.solver_time, resumed_->list_origin);
+    reinitialize(st_.solver_time, resumed_->list_origin, &resumed_->coarse);
   else
     solver_->initialize(p_, 0.0);
 }
 
 // restore() recomputes pnd and the free-surface flags; keep the checkpoint's (and, after a
 // removal, the step's) so that the state is exactly the uninterrupted run's.
-void RunLoop::reinitialize(double solver_time, const std::vector<Vec<2>>& list_origin) {
+void RunLoop::reinitialize(double solver_time, const std::vector<Vec<2>>& list_origin,
+                           const CoarseOperatorState* coarse) {
   const std::vector<double> pnd = p_.pnd;
   const std::vector<std::uint8_t> surface = p_.surface;
-  solver_->restore(p_, solver_time, list_origin);
+  solver_->restore(p_, solver_time, list_origin, coarse);
   p_.pnd = pnd;
   p_.surface = surface;
 }
@@ -374,7 +376,8 @@ void RunLoop::snapshot(double t) {
 void RunLoop::checkpoint(const char* why) {
   try {
     st_.solver_time = solver_->time();
-    writeCheckpoint(dir_ / "checkpoint", config_, st_, p_, solver_->neighbours().origin());
+    writeCheckpoint(dir_ / "checkpoint", config_, st_, p_, solver_->neighbours().origin(),
+                    solver_->coarseState());
     log_ << "# checkpoint (" << why << ") at t=" << st_.time << " s, step " << st_.steps << "\n";
   } catch (const std::exception& e) {
     // The previous checkpoint survives; the run goes on.

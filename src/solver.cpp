@@ -70,20 +70,48 @@ void MpsSolver<Dim>::initialize(Particles<Dim>& p, double time) {
   time_ = time;
   if (sort_by_cell_) sortByCell(p);
   findMirrors(p);
-  nl_.build(p);
+  if (sort_by_cell_)
+    nl_.buildFromCellOrder(p);
+  else
+    nl_.build(p);
   finishInitialize(p);
 }
 
 template <int Dim>
 void MpsSolver<Dim>::restore(Particles<Dim>& p, double time,
-                             const std::vector<Vec<Dim>>& list_origin) {
+                             const std::vector<Vec<Dim>>& list_origin,
+                             const CoarseOperatorState* coarse) {
   if (list_origin.size() != p.size())
     throw std::invalid_argument("MpsSolver::restore: " + std::to_string(list_origin.size()) +
                                 " list positions for " + std::to_string(p.size()) + " particles");
+  if (coarse != nullptr) {
+    const bool kept = coarse->age > 0;
+    if (kept && (coarse->lo.size() != Dim || coarse->dims.size() != Dim))
+      throw std::invalid_argument("MpsSolver::restore: a coarse operator of another dimension");
+    coarse_age_ = coarse->age;
+    if (kept) {
+      std::copy(coarse->lo.begin(), coarse->lo.end(), coarse_lo_.begin());
+      std::copy(coarse->dims.begin(), coarse->dims.end(), coarse_dims_.begin());
+      coarse_table_ = coarse->table;
+      coarse_.restoreOperator(coarse->outer, coarse->inner, coarse->values);
+    }
+  }
   time_ = time;
   findMirrors(p);
   nl_.build(p, list_origin);
   finishInitialize(p);
+}
+
+template <int Dim>
+CoarseOperatorState MpsSolver<Dim>::coarseState() const {
+  CoarseOperatorState s;
+  if (!coarse_.ready() || coarse_age_ <= 0) return s;
+  s.age = coarse_age_;
+  s.lo.assign(coarse_lo_.begin(), coarse_lo_.end());
+  s.dims.assign(coarse_dims_.begin(), coarse_dims_.end());
+  s.table = coarse_table_;
+  coarse_.saveOperator(s.outer, s.inner, s.values);
+  return s;
 }
 
 template <int Dim>
@@ -268,7 +296,9 @@ template <int Dim>
 void MpsSolver<Dim>::buildCoarse(const Particles<Dim>& p) {
   // Aggregates: square (cubic) cells of side ppe_coarse_size·l0, numbered in cell order (x,
   // then y, then z), rows in increasing order inside each: the numbering depends only on the
-  // particle order.
+  // particle order. A_c = R A Rᵀ is formed and factorised every ppe_coarse_reuse steps; in
+  // between, the aggregates keep their cells (a row goes to the aggregate of the cell it is in
+  // now, none if that cell had no unknown then) and A_c its values.
   const double h = method_.ppe_coarse_size * l0_;
   const std::size_t n = particle_of_.size();
   // Cell coordinates, clamped to ±2^40 cells so that a particle thrown far away (or a NaN,
@@ -289,14 +319,46 @@ void MpsSolver<Dim>::buildCoarse(const Particles<Dim>& p) {
       hi[d] = std::max(hi[d], c);
     }
   }
+  auto& key = coarse_key_;
+  key.resize(n);
+  auto& count = coarse_count_;
+  auto& order = members_;
+  const bool reuse = coarse_.ready() && coarse_age_ > 0 && coarse_age_ < method_.ppe_coarse_reuse;
+  if (reuse) {
+    // Rows into the aggregates of the last setup, by the cell table kept from it.
+    const std::size_t aggregates = coarse_.aggregates();
+    const auto none = static_cast<std::int32_t>(aggregates);
+    aggregate_of_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      std::uint64_t c = 0;
+      bool inside = true;
+      for (int d = 0; d < Dim; ++d) {
+        const std::int64_t offset = cells[k * Dim + d] - coarse_lo_[d];
+        inside = inside && offset >= 0 && offset < coarse_dims_[d];
+        c = c * static_cast<std::uint64_t>(coarse_dims_[d]) + static_cast<std::uint64_t>(offset);
+      }
+      const std::int32_t g = inside ? coarse_table_[c] : -1;
+      aggregate_of_[k] = g >= 0 ? g : none;
+    }
+    count.assign(aggregates + 2, 0);
+    for (std::size_t k = 0; k < n; ++k) ++count[static_cast<std::size_t>(aggregate_of_[k]) + 1];
+    for (std::size_t g = 0; g + 1 < count.size(); ++g) count[g + 1] += count[g];
+    member_start_.assign(count.begin(), count.begin() + static_cast<long>(aggregates) + 1);
+    order.resize(count[aggregates]);  // the rows in no aggregate are left out
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto g = static_cast<std::size_t>(aggregate_of_[k]);
+      if (g < aggregates) order[count[g]++] = static_cast<std::int32_t>(k);
+    }
+    coarse_.reassign(aggregate_of_, members_, member_start_);
+    ++coarse_age_;
+    return;
+  }
   double span = n > 0 ? 1.0 : 0.0;
   for (int d = 0; d < Dim && n > 0; ++d) span *= static_cast<double>(hi[d] - lo[d] + 1);
-  auto& order = members_;
   order.resize(n);
-  if (n > 0 && span <= 4.0 * static_cast<double>(n)) {
+  const bool dense = n > 0 && span <= 4.0 * static_cast<double>(n);
+  if (dense) {
     // Counting sort over the grid of cells (stable: rows stay increasing within a cell).
-    auto& key = coarse_key_;
-    key.resize(n);
     for (std::size_t k = 0; k < n; ++k) {
       std::uint64_t c = 0;
       for (int d = 0; d < Dim; ++d)
@@ -304,7 +366,6 @@ void MpsSolver<Dim>::buildCoarse(const Particles<Dim>& p) {
             static_cast<std::uint64_t>(cells[k * Dim + d] - lo[d]);
       key[k] = static_cast<std::uint32_t>(c);
     }
-    auto& count = coarse_count_;
     count.assign(static_cast<std::size_t>(span) + 1, 0);
     for (std::size_t k = 0; k < n; ++k) ++count[key[k] + 1];
     for (std::size_t c = 0; c + 1 < count.size(); ++c) count[c + 1] += count[c];
@@ -336,13 +397,28 @@ void MpsSolver<Dim>::buildCoarse(const Particles<Dim>& p) {
   }
   member_start_.push_back(static_cast<std::uint32_t>(n));
   coarse_.setup(matrix_, aggregate_of_, members_, member_start_);
+  // The cell table for the steps that reuse this operator (dense grids only: a sparse one,
+  // with a particle far from the rest, sets up again next step).
+  coarse_age_ = dense ? 1 : method_.ppe_coarse_reuse;
+  if (dense) {
+    for (int d = 0; d < Dim; ++d) {
+      coarse_lo_[d] = lo[d];
+      coarse_dims_[d] = hi[d] - lo[d] + 1;
+    }
+    coarse_table_.assign(static_cast<std::size_t>(span), -1);
+    for (std::size_t k = 0; k < n; ++k) coarse_table_[key[k]] = aggregate_of_[k];
+  }
 }
 
 template <int Dim>
 bool MpsSolver<Dim>::refreshNeighbours(Particles<Dim>& p) {
   if (!nl_.stale(p)) return false;
-  if (sort_by_cell_) sortByCell(p);
-  nl_.build(p);
+  if (sort_by_cell_) {
+    sortByCell(p);
+    nl_.buildFromCellOrder(p);
+  } else {
+    nl_.build(p);
+  }
   return true;
 }
 
@@ -352,12 +428,8 @@ void MpsSolver<Dim>::sortByCell(Particles<Dim>& p) {
   // start-of-step state kept for the source (a rebuild after the predictor falls between its
   // computation and its use) and the dummies' mirror table, whose values are indices too.
   // The lists are rebuilt right after, so nothing else refers to the old order.
-  nl_.cellOrder(p, order_);
+  if (!nl_.cellOrder(p, order_)) return;  // already in cell order
   const std::size_t n = p.size();
-  bool identity = true;
-  for (std::size_t k = 0; k < n && identity; ++k)
-    identity = order_[k] == static_cast<std::int32_t>(k);
-  if (identity) return;
   work_vec_.resize(n);  // scratch: free between the predictor and the collision
   auto permute = [&](auto& field) {
     using T = typename std::decay_t<decltype(field)>::value_type;

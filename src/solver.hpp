@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "case_config.hpp"
+#include "coarse_state.hpp"
 #include "kernel.hpp"
 #include "neighbors.hpp"
 #include "particles.hpp"
@@ -52,7 +53,12 @@ class MpsSolver {
   /// neighbours().origin() of an earlier solver on these particles, e.g. from a checkpoint):
   /// the lists, the rebuild schedule and so the particle order are then exactly the earlier
   /// run's. Pass p.position to rebuild at the current positions (after a removal).
-  void restore(Particles<Dim>& p, double time, const std::vector<Vec<Dim>>& list_origin);
+  /// With `coarse` (coarseState() of that earlier solver) the two-level preconditioner goes on
+  /// with the same kept coarse operator; without it, this solver's own is kept.
+  void restore(Particles<Dim>& p, double time, const std::vector<Vec<Dim>>& list_origin,
+               const CoarseOperatorState* coarse = nullptr);
+  /// The kept coarse operator of the two-level preconditioner (age 0 when none).
+  CoarseOperatorState coarseState() const;
   double time() const { return time_; }
 
   /// Advances p by dt, following the numbered algorithm of docs/algorithm.md.
@@ -90,9 +96,11 @@ class MpsSolver {
   bool source_pnd_start_;
   bool source_velocity_start_;
   enum class DummyPressure { exclude, zero, mirror } dummy_pressure_;
-  std::vector<std::int32_t> mirror_of_;      // dummy → nearest wall particle of its body
-  bool sort_by_cell_;                        // method.particle_order = "cell"
-  std::vector<std::int32_t> order_, place_;  // the last sort: place_[order_[k]] = k
+  std::vector<std::int32_t> mirror_of_;  // dummy → nearest wall particle of its body
+  bool sort_by_cell_;                    // method.particle_order = "cell"
+  // Scratch of sortByCell (members so that a rebuild allocates nothing once sized):
+  // order_[k] is the particle moved to place k, place_ its inverse.
+  std::vector<std::int32_t> order_, place_;
   bool collision_;
   bool wall_surface_by_pnd_;     // method.wall_surface = "pnd"
   bool clip_negative_pressure_;  // method.negative_pressure = "clip"
@@ -114,6 +122,13 @@ class MpsSolver {
   std::vector<std::uint32_t> member_start_;
   std::vector<std::int64_t> coarse_cells_;                // cell coordinates per unknown
   std::vector<std::uint32_t> coarse_key_, coarse_count_;  // counting sort of the aggregates
+  // The aggregates' cells at the last setup of the coarse operator, for the steps that reuse
+  // it: coarse_table_[cell] is the aggregate of a cell (−1: none), on the grid of cells
+  // coarse_lo_ + [0, coarse_dims_) of side ppe_coarse_size l0; coarse_age_ steps since.
+  std::array<std::int64_t, Dim> coarse_lo_{};
+  std::array<std::int64_t, Dim> coarse_dims_{};
+  std::vector<std::int32_t> coarse_table_;
+  int coarse_age_ = 0;
   void buildCoarse(const Particles<Dim>& p);
   PhaseTimes times_;
 };

@@ -51,6 +51,19 @@ RunState sampleState() {
   return s;
 }
 
+// A 2 × 2 coarse operator [[4, −1], [−1, 3]] on a 2 × 1 grid of cells.
+CoarseOperatorState sampleCoarse() {
+  CoarseOperatorState s;
+  s.age = 3;
+  s.lo = {-2, 7};
+  s.dims = {2, 1};
+  s.table = {1, 0};
+  s.outer = {0, 2, 4};
+  s.inner = {0, 1, 0, 1};
+  s.values = {4.0, -1.0, -1.0, 3.0 + 1.0 / 3.0};
+  return s;
+}
+
 template <class T>
 bool sameBytes(const std::vector<T>& a, const std::vector<T>& b) {
   return a.size() == b.size() &&
@@ -70,7 +83,8 @@ TEST(Checkpoint, RoundTripIsExact) {
   }
   std::vector<Vec<2>> origin = p.position;
   for (auto& x : origin) x += Vec<2>(1e-3 / 3.0, -2e-17);
-  writeCheckpoint(dir, c, sampleState(), p, origin);
+  const CoarseOperatorState coarse = sampleCoarse();
+  writeCheckpoint(dir, c, sampleState(), p, origin, coarse);
   const Checkpoint k = readCheckpoint(dir);
   EXPECT_EQ(k.file, dir / "state.bin");
   EXPECT_EQ(k.case_name, "test");
@@ -94,7 +108,43 @@ TEST(Checkpoint, RoundTripIsExact) {
   EXPECT_TRUE(sameBytes(k.particles.body, p.body));
   EXPECT_TRUE(sameBytes(k.particles.area, p.area));
   EXPECT_TRUE(sameBytes(k.list_origin, origin));
+  EXPECT_EQ(k.coarse.age, coarse.age);
+  EXPECT_EQ(k.coarse.lo, coarse.lo);
+  EXPECT_EQ(k.coarse.dims, coarse.dims);
+  EXPECT_EQ(k.coarse.table, coarse.table);
+  EXPECT_EQ(k.coarse.outer, coarse.outer);
+  EXPECT_EQ(k.coarse.inner, coarse.inner);
+  EXPECT_TRUE(sameBytes(k.coarse.values, coarse.values));
   EXPECT_NO_THROW(checkSameCase(k, c));
+  fs::remove_all(dir);
+}
+
+// A coarse section that would index outside A_c (a file from a faulty writer: the checksum
+// is right) is refused before any factorisation reads it, and so is a table naming an
+// aggregate A_c does not have.
+TEST(Checkpoint, RefusesACoarseOperatorIndexingOutsideItself) {
+  const fs::path dir = freshDir("coarse");
+  const CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.01);
+  const Particles<2> p = buildParticles(c);
+  CoarseOperatorState bad = sampleCoarse();
+  bad.inner[1] = 2;  // a 2 × 2 matrix has rows 0 and 1
+  writeCheckpoint(dir, c, sampleState(), p, p.position, bad);
+  EXPECT_THROW(
+      {
+        try {
+          readCheckpoint(dir);
+        } catch (const CheckpointError& e) {
+          EXPECT_NE(std::string(e.what()).find("coarse operator"), std::string::npos) << e.what();
+          throw;
+        }
+      },
+      CheckpointError);
+  bad = sampleCoarse();
+  bad.table[0] = 5;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  writeCheckpoint(dir, c, sampleState(), p, p.position, bad);
+  EXPECT_THROW(readCheckpoint(dir), CheckpointError);
   fs::remove_all(dir);
 }
 

@@ -110,14 +110,21 @@ TEST(Neighbours, CellOrderedParticlesGiveTheBruteForcePairsInOrder) {
   const Particles<2> p = randomPoints(46);
   NeighborList<2> nl(0.04, 0.01, 0.021);
   std::vector<std::int32_t> order;
-  nl.cellOrder(p, order);
+  EXPECT_TRUE(nl.cellOrder(p, order));  // random points: not in cell order
   std::vector<std::int32_t> sorted_order = order;
   std::sort(sorted_order.begin(), sorted_order.end());
   for (std::size_t k = 0; k < order.size(); ++k)
     ASSERT_EQ(sorted_order[k], static_cast<std::int32_t>(k)) << "not a permutation";
   const Particles<2> q = permuted(p, order);
-  nl.build(q);
+  // The build on cellOrder()'s grid (what the solver does after sorting) and a build that
+  // bins the permuted particles afresh give the same rows.
+  nl.buildFromCellOrder(q);
+  NeighborList<2> fresh(0.04, 0.01, 0.021);
+  fresh.build(q);
+  EXPECT_EQ(listPairs(q, nl), listPairs(q, fresh));
   EXPECT_EQ(listPairs(q, nl), bruteForcePairs(q, 0.05));
+  // The grid is used once: a second buildFromCellOrder needs a new cellOrder().
+  EXPECT_THROW(nl.buildFromCellOrder(q), std::logic_error);
   std::set<std::pair<int, int>> inner;
   const NeighborRows rows = nl.within(0.021);
   for (std::size_t i = 0; i < q.size(); ++i) {
@@ -127,7 +134,7 @@ TEST(Neighbours, CellOrderedParticlesGiveTheBruteForcePairsInOrder) {
   }
   EXPECT_EQ(inner, bruteForcePairs(q, 0.031));
   // Already in cell order: the order is the identity.
-  nl.cellOrder(q, order);
+  EXPECT_FALSE(nl.cellOrder(q, order));
   for (std::size_t k = 0; k < order.size(); ++k) ASSERT_EQ(order[k], static_cast<std::int32_t>(k));
 }
 
@@ -137,7 +144,7 @@ TEST(Neighbours, CellOrderedParticlesGiveTheBruteForcePairsIn3D) {
   std::vector<std::int32_t> order;
   nl.cellOrder(p, order);
   const Particles<3> q = permuted(p, order);
-  nl.build(q);
+  nl.buildFromCellOrder(q);
   EXPECT_EQ(listPairs(q, nl), bruteForcePairs(q, 0.05));
   for (std::size_t i = 0; i < q.size(); ++i)
     EXPECT_EQ(std::adjacent_find(nl.begin(i), nl.end(i), std::greater_equal<>()), nl.end(i));

@@ -134,6 +134,58 @@ TEST(Ppe, DummyParticlesHaveNoEquationAndSurfaceIsDirichlet) {
   EXPECT_GT(surface, 0u);
 }
 
+namespace {
+// Aggregates of 4 × 4 lattice cells (side 0.02 m at l0 = 5 mm), as the solver builds them:
+// aggregate_of per row, the rows of each aggregate contiguously, where each begins. `cells`
+// (when given) fixes the aggregate of each cell key, as a kept operator does: rows in a cell
+// it does not list go to no aggregate (index cells->size()).
+struct Aggregation {
+  std::vector<std::int32_t> of, members;
+  std::vector<std::uint32_t> start;
+  std::map<long, std::int32_t> cell;  // cell key -> aggregate
+};
+Aggregation latticeAggregates(const Particles<2>& p, const std::vector<std::int32_t>& particle_of,
+                              const std::map<long, std::int32_t>* cells = nullptr) {
+  Aggregation g;
+  std::vector<std::pair<long, std::int32_t>> keys;
+  for (std::size_t k = 0; k < particle_of.size(); ++k) {
+    const auto& x = p.position[particle_of[k]];
+    keys.emplace_back(static_cast<long>(std::floor(x[0] / 0.02) + 100) * 100000 +
+                          static_cast<long>(std::floor(x[1] / 0.02) + 100),
+                      static_cast<std::int32_t>(k));
+  }
+  g.of.resize(particle_of.size());
+  if (cells != nullptr) {
+    const auto none = static_cast<std::int32_t>(cells->size());
+    std::vector<std::vector<std::int32_t>> rows(cells->size());
+    for (const auto& [key, k] : keys) {
+      const auto it = cells->find(key);
+      g.of[k] = it == cells->end() ? none : it->second;
+      if (it != cells->end()) rows[it->second].push_back(k);
+    }
+    g.start.push_back(0);
+    for (auto& r : rows) {
+      std::sort(r.begin(), r.end());
+      g.members.insert(g.members.end(), r.begin(), r.end());
+      g.start.push_back(static_cast<std::uint32_t>(g.members.size()));
+    }
+    g.cell = *cells;
+    return g;
+  }
+  std::sort(keys.begin(), keys.end());
+  g.start.push_back(0);
+  for (std::size_t m = 0; m < keys.size(); ++m) {
+    if (m > 0 && keys[m].first != keys[m - 1].first)
+      g.start.push_back(static_cast<std::uint32_t>(m));
+    g.of[keys[m].second] = static_cast<std::int32_t>(g.start.size() - 1);
+    g.cell[keys[m].first] = static_cast<std::int32_t>(g.start.size() - 1);
+    g.members.push_back(keys[m].second);
+  }
+  g.start.push_back(static_cast<std::uint32_t>(keys.size()));
+  return g;
+}
+}  // namespace
+
 TEST(Ppe, TwoLevelPreconditionerGivesTheSameSolutionInFewerIterations) {
   // The coarse correction must not change the solution (same system, same tolerance), only
   // the iteration count: Jacobi needs ~√κ iterations for the smooth error modes.
@@ -148,26 +200,13 @@ TEST(Ppe, TwoLevelPreconditionerGivesTheSameSolutionInFewerIterations) {
   std::normal_distribution<double> n(0.0, 1.0);
   std::vector<double> b(a.rows);
   for (auto& v : b) v = n(rng);
-  // Aggregates of 4 × 4 lattice cells, as the solver builds them.
   std::vector<std::int32_t> unknown_of, particle_of;
   numberUnknowns(p, unknown_of, particle_of);
   ASSERT_EQ(particle_of.size(), a.rows);
-  std::vector<std::pair<long, std::int32_t>> keys;
-  for (std::size_t k = 0; k < particle_of.size(); ++k) {
-    const auto& x = p.position[particle_of[k]];
-    keys.emplace_back(static_cast<long>(std::floor(x[0] / 0.02) + 100) * 100000 +
-                          static_cast<long>(std::floor(x[1] / 0.02) + 100),
-                      static_cast<std::int32_t>(k));
-  }
-  std::sort(keys.begin(), keys.end());
-  std::vector<std::int32_t> agg(a.rows), members;
-  std::vector<std::uint32_t> start{0};
-  for (std::size_t m = 0; m < keys.size(); ++m) {
-    if (m > 0 && keys[m].first != keys[m - 1].first) start.push_back(static_cast<std::uint32_t>(m));
-    agg[keys[m].second] = static_cast<std::int32_t>(start.size() - 1);
-    members.push_back(keys[m].second);
-  }
-  start.push_back(static_cast<std::uint32_t>(keys.size()));
+  const Aggregation g = latticeAggregates(p, particle_of);
+  const auto& agg = g.of;
+  const auto& members = g.members;
+  const auto& start = g.start;
   CoarseCorrection coarse;
   coarse.setup(a, agg, members, start);
   ASSERT_TRUE(coarse.ready());
@@ -210,6 +249,114 @@ TEST(Ppe, TwoLevelPreconditionerGivesTheSameSolutionInFewerIterations) {
   coarse.addTo(b, z_fresh);
   reused.addTo(b, z_reused);
   EXPECT_EQ(z_fresh, z_reused);
+}
+
+// A coarse operator kept from an earlier step (method.ppe_coarse_reuse) preconditions a later
+// matrix: the particles have moved, the rows have changed, some rows are in no aggregate. The
+// preconditioner D⁻¹ + Rᵀ A_c⁻¹ R is SPD for any R and SPD A_c, so CG must still reach the same
+// solution as Jacobi (both to 1e-10, κ < 5000: agreement to 1e-6), even with an operator 60
+// steps old and 50 rows left out, and in fewer iterations than Jacobi. Ten steps old (the
+// default reuse), it must cost at most 2 iterations more than a fresh operator. A saved and
+// restored operator (the checkpoint's) gives the kept one's correction bit for bit.
+TEST(Ppe, AKeptCoarseOperatorStillConvergesToTheSameSolution) {
+  CaseConfig config = test::tankCase(0.3, 0.12, 0.15, 0.005);
+  config.fluids[0].shape.max = {0.15, 0.12};  // a dam break: the rows change from step to step
+  config.method.ppe_preconditioner = "two-level";
+  Particles<2> p = buildParticles(config);
+  MpsSolver<2> solver{config};
+  solver.initialize(p);
+  const double dt = 5e-4;
+  for (int s = 0; s < 20; ++s) solver.step(p, dt);  // the column is collapsing
+  std::vector<std::int32_t> unknown_of, particle_of;
+  numberUnknowns(p, unknown_of, particle_of);
+  const Aggregation first = latticeAggregates(p, particle_of);
+  CoarseCorrection kept;
+  kept.setup(solver.lastMatrix(), first.of, first.members, first.start);
+  ASSERT_TRUE(kept.ready());
+  ASSERT_EQ(kept.aggregates(), first.start.size() - 1);
+  const auto none = static_cast<std::int32_t>(kept.aggregates());
+  std::mt19937 rng(12);
+  std::normal_distribution<double> n(0.0, 1.0);
+  CgWorkspace w;
+
+  // The later matrix's rows, by the kept cells; `left_out` more rows in no aggregate.
+  struct Result {
+    CgResult jacobi, kept, fresh;
+    double difference = 0.0;  // ‖x_kept − x_jacobi‖ / ‖x_jacobi‖
+  };
+  auto solveLater = [&](std::size_t left_out) {
+    const CsrMatrix& a = solver.lastMatrix();
+    numberUnknowns(p, unknown_of, particle_of);
+    EXPECT_EQ(particle_of.size(), a.rows);
+    Aggregation later = latticeAggregates(p, particle_of, &first.cell);
+    for (std::size_t k = 0; k < left_out; ++k) later.of[k] = none;
+    std::vector<std::int32_t> members;
+    std::vector<std::uint32_t> start{0};
+    for (std::uint32_t c = 0; c + 1 < later.start.size(); ++c) {
+      for (std::uint32_t m = later.start[c]; m < later.start[c + 1]; ++m)
+        if (later.of[later.members[m]] != none) members.push_back(later.members[m]);
+      start.push_back(static_cast<std::uint32_t>(members.size()));
+    }
+    kept.reassign(later.of, members, start);
+    const Aggregation now = latticeAggregates(p, particle_of);
+    CoarseCorrection fresh;
+    fresh.setup(a, now.of, now.members, now.start);
+    std::vector<double> b(a.rows);
+    for (auto& v : b) v = n(rng);
+    std::vector<double> x_jacobi(a.rows, 0.0), x_kept(a.rows, 0.0), x_fresh(a.rows, 0.0);
+    Result r;
+    r.jacobi = solveCg(a, b, x_jacobi, 1e-10, 5000, "jacobi", w);
+    r.kept = solveCg(a, b, x_kept, 1e-10, 5000, "two-level", w, &kept);
+    r.fresh = solveCg(a, b, x_fresh, 1e-10, 5000, "two-level", w, &fresh);
+    double diff = 0.0, norm = 0.0;
+    for (std::size_t i = 0; i < a.rows; ++i) {
+      diff += (x_kept[i] - x_jacobi[i]) * (x_kept[i] - x_jacobi[i]);
+      norm += x_jacobi[i] * x_jacobi[i];
+    }
+    r.difference = std::sqrt(diff / norm);
+    return r;
+  };
+
+  for (int s = 0; s < 10; ++s) solver.step(p, dt);
+  const Result ten = solveLater(0);
+  ASSERT_TRUE(ten.kept.converged && ten.fresh.converged);
+  EXPECT_LE(ten.kept.iterations, ten.fresh.iterations + 2);
+  EXPECT_LT(ten.difference, 1e-6);
+
+  for (int s = 0; s < 50; ++s) solver.step(p, dt);
+  const Result sixty = solveLater(50);
+  ASSERT_TRUE(sixty.jacobi.converged);
+  ASSERT_TRUE(sixty.kept.converged);
+  EXPECT_LT(sixty.kept.iterations, sixty.jacobi.iterations);
+  EXPECT_LT(sixty.difference, 1e-6);
+  EXPECT_THROW(kept.reassign(std::vector<std::int32_t>(3, 0), std::vector<std::int32_t>{0, 1, 2},
+                             std::vector<std::uint32_t>{0, 3}),
+               std::logic_error);
+
+  std::vector<std::int32_t> outer, inner;
+  std::vector<double> values;
+  kept.saveOperator(outer, inner, values);
+  CoarseCorrection restored;
+  restored.restoreOperator(outer, inner, values);
+  ASSERT_TRUE(restored.ready());
+  numberUnknowns(p, unknown_of, particle_of);
+  Aggregation later = latticeAggregates(p, particle_of, &first.cell);
+  restored.reassign(later.of, later.members, later.start);
+  kept.reassign(later.of, later.members, later.start);
+  const std::size_t rows = solver.lastMatrix().rows;
+  std::vector<double> r(rows), z_kept(rows, 0.0), z_restored(rows, 0.0);
+  for (auto& v : r) v = n(rng);
+  kept.addTo(r, z_kept);
+  restored.addTo(r, z_restored);
+  EXPECT_EQ(z_kept, z_restored);
+  std::size_t outside = 0;  // rows in cells that had no unknown at the setup
+  for (std::size_t k = 0; k < rows; ++k) {
+    if (later.of[k] == none) {
+      ++outside;
+      EXPECT_EQ(z_kept[k], 0.0) << "row " << k << " is in no aggregate";
+    }
+  }
+  EXPECT_GT(outside, 0u);
 }
 
 // method.wall_surface = "pnd": the wall particle of a side wall at the water line has a pnd
@@ -333,27 +480,42 @@ TEST(Solver, CellOrderChangesOnlyTheRounding) {
 
 // restore() at the list positions of an earlier solver continues its run bit for bit: the
 // same lists, the same rebuild steps, so the same sorts (what --resume relies on).
+// With the coarse operator kept for ppe_coarse_reuse steps, restore() also takes the one the
+// earlier solver holds (coarseState(), in the checkpoint); a solver restored without it sets
+// up its own at the first step and then differs in the rounding.
 TEST(Solver, RestoreAtTheListOriginContinuesBitForBit) {
-  const CaseConfig c = smallDamBreak("cell");
+  CaseConfig c = smallDamBreak("cell");
+  c.method.ppe_preconditioner = "two-level";
+  c.method.ppe_coarse_reuse = 10;
   Particles<2> a = buildParticles(c);
   MpsSolver<2> through{c};
   through.initialize(a);
-  for (int s = 0; s < 120; ++s) through.step(a, kDamBreakDt);
+  for (int s = 0; s < 125; ++s) through.step(a, kDamBreakDt);
   Particles<2> b = a;
+  Particles<2> d = a;
   const std::vector<Vec<2>> origin = through.neighbours().origin();
+  const CoarseOperatorState coarse = through.coarseState();
+  ASSERT_GT(coarse.age, 1);  // in the middle of a reuse: the next steps do not set up
+  ASSERT_LT(coarse.age, c.method.ppe_coarse_reuse);
   MpsSolver<2> resumed{c};
-  resumed.restore(b, through.time(), origin);
-  b.pnd = a.pnd;  // as the run loop does: the checkpoint's pnd and surface flags
-  b.surface = a.surface;
+  resumed.restore(b, through.time(), origin, &coarse);
+  MpsSolver<2> without{c};
+  without.restore(d, through.time(), origin);
+  for (Particles<2>* q : {&b, &d}) {
+    q->pnd = a.pnd;  // as the run loop does: the checkpoint's pnd and surface flags
+    q->surface = a.surface;
+  }
   const long builds_before = through.neighbours().builds();
   for (int s = 0; s < 80; ++s) {
     through.step(a, kDamBreakDt);
     resumed.step(b, kDamBreakDt);
+    without.step(d, kDamBreakDt);
   }
   ASSERT_GT(through.neighbours().builds(), builds_before);  // it did resort in between
   EXPECT_EQ(a.id, b.id);
   EXPECT_EQ(a.position, b.position);
   EXPECT_EQ(a.pressure, b.pressure);
+  EXPECT_NE(a.pressure, d.pressure);
   EXPECT_THROW(resumed.restore(b, 0.0, std::vector<Vec<2>>(3)), std::invalid_argument);
 }
 
