@@ -7,6 +7,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "buffers.hpp"
 #include "parallel.hpp"
 
 namespace greenmps {
@@ -296,7 +297,7 @@ void NeighborList<Dim>::fillRows(const Particles<Dim>& particles) {
     start_[i + 1] = count;
   });
   for (std::size_t i = 0; i < n; ++i) start_[i + 1] += start_[i];
-  index_.resize(start_[n]);
+  resizeForOverwrite(index_, start_[n]);
   // Rows in index order: sums over a row then do not depend on the grid the list was built
   // on (a resumed run builds at the restored origin on a grid of its own), and the passes
   // over a row read memory in increasing order. Each cell gives an increasing run (the cell
@@ -331,7 +332,7 @@ void NeighborList<Dim>::fillRows(const Particles<Dim>& particles) {
     // The inner rows: the full rows filtered by |r| < inner cutoff + skin (build positions),
     // so in the same increasing order; written without a branch, as above.
     for (std::size_t i = 0; i < n; ++i) inner_start_[i + 1] += inner_start_[i];
-    inner_index_.resize(inner_start_[n]);
+    resizeForOverwrite(inner_index_, inner_start_[n]);
     parallelFor(n, [&](std::size_t i) {
       const std::uint32_t size = inner_start_[i + 1] - inner_start_[i];
       if (size == 0) return;

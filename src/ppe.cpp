@@ -8,6 +8,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "buffers.hpp"
 #include "kernel.hpp"
 #include "parallel.hpp"
 
@@ -68,40 +69,57 @@ void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
   for (std::size_t row = 0; row < n; ++row) a.start[row + 1] += a.start[row];
   a.wide = span > static_cast<double>(std::min(max_offset, CsrMatrix::kMaxOffset));
   if (a.wide) {
-    a.col_wide.resize(a.start[n]);
+    resizeForOverwrite(a.col_wide, a.start[n]);
     std::vector<std::int16_t>().swap(a.offset);
   } else {
-    a.offset.resize(a.start[n]);
+    resizeForOverwrite(a.offset, a.start[n]);
     std::vector<std::int32_t>().swap(a.col_wide);
   }
-  a.val.resize(a.start[n]);
+  resizeForOverwrite(a.val, a.start[n]);
   // Pass 2: values. The entry c w_ij is rounded to float once, and the diagonal sums the
   // rounded value, so that the row sum stays exactly the shift (for a Dirichlet neighbour,
-  // whose entry is not stored, the double value).
-  parallelFor(n, [&](std::size_t row) {
-    const std::size_t i = static_cast<std::size_t>(particle_of[row]);
-    std::uint32_t k = a.start[row];
-    double diag = coef.compressibility;
-    for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
-      if (p.kind[*j] == Kind::dummy) continue;
-      const double r2 = (p.position[*j] - p.position[i]).squaredNorm();
-      if (!inSupport(r2, re)) continue;
-      const double w = weightFromSquared(r2, re);
-      if (unknown_of[*j] >= 0) {
-        const float entry = static_cast<float>(c * w);
-        diag += static_cast<double>(entry);
-        if (a.wide)
-          a.col_wide[k] = unknown_of[*j];
-        else
-          a.offset[k] = static_cast<std::int16_t>(unknown_of[*j] - static_cast<std::int32_t>(row));
-        a.val[k] = -entry;
-        ++k;
-      } else {
-        diag += c * w;
+  // whose entry is not stored, the double value). The arrays are read through local
+  // pointers (the stores into the matrix would otherwise make the compiler reload every
+  // vector's data pointer per entry), and the column storage is chosen outside the loop.
+  const Vec<Dim>* const x = p.position.data();
+  const Kind* const kind = p.kind.data();
+  const std::int32_t* const unknown = unknown_of.data();
+  float* const val = a.val.data();
+  const double shift = coef.compressibility;
+  auto fill = [&](auto store) {
+    parallelFor(n, [&](std::size_t row) {
+      const std::size_t i = static_cast<std::size_t>(particle_of[row]);
+      const Vec<Dim> xi = x[i];
+      std::uint32_t k = a.start[row];
+      double diag = shift;
+      for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
+        if (kind[*j] == Kind::dummy) continue;
+        const double r2 = (x[*j] - xi).squaredNorm();
+        if (!inSupport(r2, re)) continue;
+        const double w = re / std::sqrt(r2) - 1.0;  // weightFromSquared inside the support
+        const std::int32_t u = unknown[*j];
+        if (u >= 0) {
+          const float entry = static_cast<float>(c * w);
+          diag += static_cast<double>(entry);
+          store(k, u, row);
+          val[k] = -entry;
+          ++k;
+        } else {
+          diag += c * w;
+        }
       }
-    }
-    a.diag[row] = diag;
-  });
+      a.diag[row] = diag;
+    });
+  };
+  if (a.wide) {
+    std::int32_t* const col = a.col_wide.data();
+    fill([col](std::uint32_t k, std::int32_t u, std::size_t) { col[k] = u; });
+  } else {
+    std::int16_t* const offset = a.offset.data();
+    fill([offset](std::uint32_t k, std::int32_t u, std::size_t row) {
+      offset[k] = static_cast<std::int16_t>(u - static_cast<std::int32_t>(row));
+    });
+  }
 }
 
 CgResult solveCg(const CsrMatrix& a, const std::vector<double>& b, std::vector<double>& x,
@@ -189,10 +207,18 @@ CgResult solveCg(const CsrMatrix& a, const std::vector<double>& b, std::vector<d
 void CoarseCorrection::setup(const CsrMatrix& a, const std::vector<std::int32_t>& aggregate_of,
                              const std::vector<std::int32_t>& members,
                              const std::vector<std::uint32_t>& member_start) {
-  aggregate_of_ = aggregate_of;
-  members_ = members;
-  member_start_ = member_start;
-  const std::size_t aggregates = member_start.size() - 1;
+  std::vector<std::int32_t> of = aggregate_of, rows = members;
+  std::vector<std::uint32_t> start = member_start;
+  setupSwapping(a, of, rows, start);
+}
+
+void CoarseCorrection::setupSwapping(const CsrMatrix& a, std::vector<std::int32_t>& aggregate_of,
+                                     std::vector<std::int32_t>& members,
+                                     std::vector<std::uint32_t>& member_start) {
+  aggregate_of_.swap(aggregate_of);
+  members_.swap(members);
+  member_start_.swap(member_start);
+  const std::size_t aggregates = member_start_.size() - 1;
   // A_c = R A Rᵀ: row a sums A_ij over the rows i of aggregate a, by column aggregate. An
   // aggregate couples to a few neighbouring cells only, so a short list per row is enough;
   // each row is summed in a fixed order by one thread: deterministic.
@@ -212,11 +238,11 @@ void CoarseCorrection::setup(const CsrMatrix& a, const std::vector<std::int32_t>
       }
       row[static_cast<std::size_t>(s)].second += v;
     };
-    for (std::uint32_t m = member_start[g]; m < member_start[g + 1]; ++m) {
-      const std::size_t i = static_cast<std::size_t>(members[m]);
+    for (std::uint32_t m = member_start_[g]; m < member_start_[g + 1]; ++m) {
+      const std::size_t i = static_cast<std::size_t>(members_[m]);
       add(static_cast<std::int32_t>(g), a.diag[i]);
       for (std::uint32_t k = a.start[i]; k < a.start[i + 1]; ++k)
-        add(aggregate_of[static_cast<std::size_t>(a.column(i, k))], static_cast<double>(a.val[k]));
+        add(aggregate_of_[static_cast<std::size_t>(a.column(i, k))], static_cast<double>(a.val[k]));
     }
     for (const auto& entry : row) slot[static_cast<std::size_t>(entry.first)] = -1;
     std::sort(row.begin(), row.end());
@@ -264,11 +290,19 @@ void CoarseCorrection::factorise() {
 void CoarseCorrection::reassign(const std::vector<std::int32_t>& aggregate_of,
                                 const std::vector<std::int32_t>& members,
                                 const std::vector<std::uint32_t>& member_start) {
+  std::vector<std::int32_t> of = aggregate_of, rows = members;
+  std::vector<std::uint32_t> start = member_start;
+  reassignSwapping(of, rows, start);
+}
+
+void CoarseCorrection::reassignSwapping(std::vector<std::int32_t>& aggregate_of,
+                                        std::vector<std::int32_t>& members,
+                                        std::vector<std::uint32_t>& member_start) {
   if (member_start.size() != aggregates() + 1)
     throw std::logic_error("CoarseCorrection::reassign: the aggregates of a different setup");
-  aggregate_of_ = aggregate_of;
-  members_ = members;
-  member_start_ = member_start;
+  aggregate_of_.swap(aggregate_of);
+  members_.swap(members);
+  member_start_.swap(member_start);
 }
 
 void CoarseCorrection::saveOperator(std::vector<std::int32_t>& outer,

@@ -129,6 +129,13 @@ class CoarseCorrection {
   void reassign(const std::vector<std::int32_t>& aggregate_of,
                 const std::vector<std::int32_t>& members,
                 const std::vector<std::uint32_t>& member_start);
+  /// setup() and reassign() taking the three vectors' contents by swapping: the caller gets
+  /// the previous ones back, as scratch of the right capacity (no copy, no second set of
+  /// these arrays in memory, no allocation once sized).
+  void setupSwapping(const CsrMatrix& a, std::vector<std::int32_t>& aggregate_of,
+                     std::vector<std::int32_t>& members, std::vector<std::uint32_t>& member_start);
+  void reassignSwapping(std::vector<std::int32_t>& aggregate_of, std::vector<std::int32_t>& members,
+                        std::vector<std::uint32_t>& member_start);
   /// A_c as compressed columns (symmetric, both triangles), for a checkpoint.
   void saveOperator(std::vector<std::int32_t>& outer, std::vector<std::int32_t>& inner,
                     std::vector<double>& values) const;

@@ -301,9 +301,10 @@ void MpsSolver<Dim>::buildCoarse(const Particles<Dim>& p) {
   // now, none if that cell had no unknown then) and A_c its values.
   const double h = method_.ppe_coarse_size * l0_;
   const std::size_t n = particle_of_.size();
-  // Cell coordinates, clamped to ±2^40 cells so that a particle thrown far away (or a NaN,
-  // which stops the run at the end of this step) cannot overflow the integer arithmetic.
-  constexpr double kFar = 1099511627776.0;  // 2^40
+  // Cell coordinates, clamped to ±2^30 cells (32-bit, 8 bytes a row in 2D) so that a particle
+  // thrown far away (or a NaN, which stops the run at the end of this step) cannot overflow
+  // the integer arithmetic, which is done in 64 bits.
+  constexpr double kFar = 1073741824.0;  // 2^30
   std::array<std::int64_t, Dim> lo, hi;
   lo.fill(std::numeric_limits<std::int64_t>::max());
   hi.fill(std::numeric_limits<std::int64_t>::min());
@@ -313,10 +314,10 @@ void MpsSolver<Dim>::buildCoarse(const Particles<Dim>& p) {
     const Vec<Dim>& x = p.position[particle_of_[k]];
     for (int d = 0; d < Dim; ++d) {
       const double f = std::floor(x[d] / h);
-      const auto c = static_cast<std::int64_t>(std::isnan(f) ? 0.0 : std::clamp(f, -kFar, kFar));
+      const auto c = static_cast<std::int32_t>(std::isnan(f) ? 0.0 : std::clamp(f, -kFar, kFar));
       cells[k * Dim + d] = c;
-      lo[d] = std::min(lo[d], c);
-      hi[d] = std::max(hi[d], c);
+      lo[d] = std::min<std::int64_t>(lo[d], c);
+      hi[d] = std::max<std::int64_t>(hi[d], c);
     }
   }
   auto& key = coarse_key_;
@@ -349,7 +350,7 @@ void MpsSolver<Dim>::buildCoarse(const Particles<Dim>& p) {
       const auto g = static_cast<std::size_t>(aggregate_of_[k]);
       if (g < aggregates) order[count[g]++] = static_cast<std::int32_t>(k);
     }
-    coarse_.reassign(aggregate_of_, members_, member_start_);
+    coarse_.reassignSwapping(aggregate_of_, members_, member_start_);
     ++coarse_age_;
     return;
   }
@@ -396,7 +397,6 @@ void MpsSolver<Dim>::buildCoarse(const Particles<Dim>& p) {
         static_cast<std::int32_t>(member_start_.size() - 1);
   }
   member_start_.push_back(static_cast<std::uint32_t>(n));
-  coarse_.setup(matrix_, aggregate_of_, members_, member_start_);
   // The cell table for the steps that reuse this operator (dense grids only: a sparse one,
   // with a particle far from the rest, sets up again next step).
   coarse_age_ = dense ? 1 : method_.ppe_coarse_reuse;
@@ -408,6 +408,7 @@ void MpsSolver<Dim>::buildCoarse(const Particles<Dim>& p) {
     coarse_table_.assign(static_cast<std::size_t>(span), -1);
     for (std::size_t k = 0; k < n; ++k) coarse_table_[key[k]] = aggregate_of_[k];
   }
+  coarse_.setupSwapping(matrix_, aggregate_of_, members_, member_start_);
 }
 
 template <int Dim>

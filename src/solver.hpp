@@ -120,7 +120,7 @@ class MpsSolver {
   CoarseCorrection coarse_;
   std::vector<std::int32_t> aggregate_of_, members_;
   std::vector<std::uint32_t> member_start_;
-  std::vector<std::int64_t> coarse_cells_;                // cell coordinates per unknown
+  std::vector<std::int32_t> coarse_cells_;                // cell coordinates per unknown
   std::vector<std::uint32_t> coarse_key_, coarse_count_;  // counting sort of the aggregates
   // The aggregates' cells at the last setup of the coarse operator, for the steps that reuse
   // it: coarse_table_[cell] is the aggregate of a cell (−1: none), on the grid of cells
