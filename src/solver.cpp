@@ -252,7 +252,8 @@ void MpsSolver<Dim>::pressureGradient(const Particles<Dim>& p) {
   // ⟨∇P⟩_i = (d / pnd0) Σ_j (P_j ∘ P_i) r_ij w_ij / |r_ij|²   (paper Eq. 3, SPEC §2 variants).
   const double c = Dim / small_.pnd0;
   const double re = re_small_;
-  grad_p_.resize(p.size());
+  auto& grad_p = work_vec_;  // scratch: the predictor is done with it, correct() consumes it
+  grad_p.resize(p.size());
   const NeighborRows rows = nl_.within(re);
   parallelFor(p.size(), [&](std::size_t i) {
     Vec<Dim> g = Vec<Dim>::Zero();
@@ -288,7 +289,7 @@ void MpsSolver<Dim>::pressureGradient(const Particles<Dim>& p) {
         g += dp * w / r2 * r;
       }
     }
-    grad_p_[i] = c * g;
+    grad_p[i] = c * g;
   });
 }
 
@@ -507,7 +508,7 @@ void MpsSolver<Dim>::correct(Particles<Dim>& p, double dt) {
   // u^{n+1} = u* − Δt/ρ ∇P,  r^{n+1} = r* + Δt (u^{n+1} − u*).
   parallelFor(p.size(), [&](std::size_t i) {
     if (p.kind[i] != Kind::fluid) return;
-    const Vec<Dim> du = -dt / rho_ * grad_p_[i];
+    const Vec<Dim> du = -dt / rho_ * work_vec_[i];  // ⟨∇P⟩_i from pressureGradient()
     p.velocity[i] += du;
     p.position[i] += dt * du;
   });

@@ -111,8 +111,9 @@ class MpsSolver {
   NeighborList<Dim> nl_;
   std::vector<double> pnd_start_;
   std::vector<Vec<Dim>> u_start_;
+  // Scratch of one phase at a time: the predictor's viscous term, the sort's permutation
+  // buffer, the pressure gradient (pressureGradient() to correct()), the collision's velocities.
   std::vector<Vec<Dim>> work_vec_;
-  std::vector<Vec<Dim>> grad_p_;
   std::vector<std::int32_t> unknown_of_, particle_of_;
   CsrMatrix matrix_;
   std::vector<double> rhs_, x_;
