@@ -189,7 +189,9 @@ Checkpoint decode(const std::string& bytes, const fs::path& file) {
   const auto size = header.get<std::uint64_t>();
   if (version != kVersion)
     throw CheckpointError(where + "checkpoint version " + std::to_string(version) +
-                          ", this build reads version " + std::to_string(kVersion));
+                          ", this build reads version " + std::to_string(kVersion) +
+                          " (written by another greenmps build: finish the run with that "
+                          "build, or run it again from the start without --resume)");
   if (dim != kDim) throw CheckpointError(where + "a " + std::to_string(dim) + "D checkpoint");
   if (size != bytes.size() - kHeaderBytes - sizeof(std::uint64_t))
     throw CheckpointError(where + "truncated or damaged (size mismatch)");

@@ -119,6 +119,30 @@ TEST(Checkpoint, RoundTripIsExact) {
   fs::remove_all(dir);
 }
 
+// A checkpoint of another format version (an older build's) is refused with what to do.
+TEST(Checkpoint, RefusesAnotherVersionSayingWhatToDo) {
+  const fs::path dir = freshDir("version");
+  const CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.01);
+  const Particles<2> p = buildParticles(c);
+  writeCheckpoint(dir, c, sampleState(), p, p.position);
+  {
+    // The version is the 32-bit word after the 8-byte magic (outside the payload checksum).
+    std::fstream f(dir / "state.bin", std::ios::in | std::ios::out | std::ios::binary);
+    const std::uint32_t old = 2;
+    f.seekp(8);
+    f.write(reinterpret_cast<const char*>(&old), sizeof old);
+  }
+  try {
+    readCheckpoint(dir);
+    ADD_FAILURE() << "a version-2 checkpoint was read";
+  } catch (const CheckpointError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("checkpoint version 2"), std::string::npos) << what;
+    EXPECT_NE(what.find("without --resume"), std::string::npos) << what;
+  }
+  fs::remove_all(dir);
+}
+
 // A coarse section that would index outside A_c (a file from a faulty writer: the checksum
 // is right) is refused before any factorisation reads it, and so is a table naming an
 // aggregate A_c does not have.
