@@ -133,7 +133,7 @@ std::vector<T> getVector(Reader& r) {
   if (n > std::numeric_limits<std::uint64_t>::max() / sizeof(T)) r.take(n);  // throws
   const char* bytes = r.take(n * sizeof(T));
   v.resize(n);
-  std::memcpy(static_cast<void*>(v.data()), bytes, n * sizeof(T));
+  if (n > 0) std::memcpy(static_cast<void*>(v.data()), bytes, n * sizeof(T));
   return v;
 }
 
@@ -239,20 +239,9 @@ Checkpoint decode(const std::string& bytes, const fs::path& file) {
   c.coarse.outer = getVector<std::int32_t>(r);
   c.coarse.inner = getVector<std::int32_t>(r);
   c.coarse.values = getVector<double>(r);
-  if (c.coarse.age > 0 &&
-      (c.coarse.lo.size() != kDim || c.coarse.dims.size() != kDim || c.coarse.outer.empty() ||
-       static_cast<std::uint64_t>(c.coarse.outer.back()) != c.coarse.inner.size() ||
-       c.coarse.inner.size() != c.coarse.values.size()))
-    throw CheckpointError(where + "damaged coarse operator section");
-  if (c.coarse.age > 0) {
-    const auto& outer = c.coarse.outer;
-    const auto columns = static_cast<std::int64_t>(outer.size() - 1);
-    bool valid = outer.front() == 0;
-    for (std::size_t k = 0; k + 1 < outer.size() && valid; ++k) valid = outer[k] <= outer[k + 1];
-    for (const std::int32_t i : c.coarse.inner) valid = valid && i >= 0 && i < columns;
-    for (const std::int32_t g : c.coarse.table) valid = valid && g >= -1 && g < columns;
-    if (!valid) throw CheckpointError(where + "damaged coarse operator section");
-  }
+  const std::string problem = coarseStateProblem(c.coarse, static_cast<int>(kDim));
+  if (!problem.empty())
+    throw CheckpointError(where + "damaged coarse operator section (" + problem + ")");
   if (!r.done()) throw CheckpointError(where + "unexpected data after the particle fields");
   if (c.particles.owned + c.particles.ghost != n)
     throw CheckpointError(where + "owned + ghost != particle count");

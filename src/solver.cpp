@@ -86,8 +86,9 @@ void MpsSolver<Dim>::restore(Particles<Dim>& p, double time,
                                 " list positions for " + std::to_string(p.size()) + " particles");
   if (coarse != nullptr) {
     const bool kept = coarse->age > 0;
-    if (kept && (coarse->lo.size() != Dim || coarse->dims.size() != Dim))
-      throw std::invalid_argument("MpsSolver::restore: a coarse operator of another dimension");
+    const std::string problem = coarseStateProblem(*coarse, Dim);
+    if (!problem.empty())
+      throw std::invalid_argument("MpsSolver::restore: a coarse operator with " + problem);
     coarse_age_ = coarse->age;
     if (kept) {
       std::copy(coarse->lo.begin(), coarse->lo.end(), coarse_lo_.begin());
@@ -408,6 +409,12 @@ void MpsSolver<Dim>::buildCoarse(const Particles<Dim>& p) {
     }
     coarse_table_.assign(static_cast<std::size_t>(span), -1);
     for (std::size_t k = 0; k < n; ++k) coarse_table_[key[k]] = aggregate_of_[k];
+  } else {
+    // No table: one left from an earlier, dense setup would name aggregates this operator
+    // lacks (coarseState() saves it, and a checkpoint holding it would be refused).
+    coarse_lo_.fill(0);
+    coarse_dims_.fill(0);
+    coarse_table_.clear();
   }
   coarse_.setupSwapping(matrix_, aggregate_of_, members_, member_start_);
 }

@@ -116,6 +116,10 @@ TEST(Checkpoint, RoundTripIsExact) {
   EXPECT_EQ(k.coarse.inner, coarse.inner);
   EXPECT_TRUE(sameBytes(k.coarse.values, coarse.values));
   EXPECT_NO_THROW(checkSameCase(k, c));
+  // No kept operator (age 0, empty vectors) reads back as none.
+  writeCheckpoint(dir, c, sampleState(), p, origin);
+  EXPECT_EQ(readCheckpoint(dir).coarse.age, 0);
+  EXPECT_TRUE(readCheckpoint(dir).coarse.table.empty());
   fs::remove_all(dir);
 }
 
@@ -165,6 +169,13 @@ TEST(Checkpoint, RefusesACoarseOperatorIndexingOutsideItself) {
       CheckpointError);
   bad = sampleCoarse();
   bad.table[0] = 5;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  writeCheckpoint(dir, c, sampleState(), p, p.position, bad);
+  EXPECT_THROW(readCheckpoint(dir), CheckpointError);
+  // A table that does not match its grid (a step would read past it).
+  bad = sampleCoarse();
+  bad.dims = {1000000, 1000000};
   fs::remove_all(dir);
   fs::create_directories(dir);
   writeCheckpoint(dir, c, sampleState(), p, p.position, bad);

@@ -438,6 +438,14 @@ CaseConfig smallDamBreak(const std::string& order) {
   return c;
 }
 constexpr double kDamBreakDt = 5e-4;
+// The small dam break with the two-level preconditioner keeping its coarse operator `reuse`
+// steps.
+CaseConfig twoLevelDamBreak(int reuse) {
+  CaseConfig c = smallDamBreak("cell");
+  c.method.ppe_preconditioner = "two-level";
+  c.method.ppe_coarse_reuse = reuse;
+  return c;
+}
 }  // namespace
 
 // Sorting by cell changes which particle sits where in memory, so the order of the terms of
@@ -484,9 +492,7 @@ TEST(Solver, CellOrderChangesOnlyTheRounding) {
 // earlier solver holds (coarseState(), in the checkpoint); a solver restored without it sets
 // up its own at the first step and then differs in the rounding.
 TEST(Solver, RestoreAtTheListOriginContinuesBitForBit) {
-  CaseConfig c = smallDamBreak("cell");
-  c.method.ppe_preconditioner = "two-level";
-  c.method.ppe_coarse_reuse = 10;
+  const CaseConfig c = twoLevelDamBreak(10);
   Particles<2> a = buildParticles(c);
   MpsSolver<2> through{c};
   through.initialize(a);
@@ -517,6 +523,52 @@ TEST(Solver, RestoreAtTheListOriginContinuesBitForBit) {
   EXPECT_EQ(a.pressure, b.pressure);
   EXPECT_NE(a.pressure, d.pressure);
   EXPECT_THROW(resumed.restore(b, 0.0, std::vector<Vec<2>>(3)), std::invalid_argument);
+  // A coarse state whose table does not match its grid would make the next step read outside
+  // the table: restore() refuses it.
+  CoarseOperatorState bad = through.coarseState();
+  bad.dims = {1000000, 1000000};
+  EXPECT_THROW(resumed.restore(b, 0.0, origin, &bad), std::invalid_argument);
+}
+
+// A setup on a sparse coarse grid (unknowns far apart: sorted, not counted) is not reused,
+// and its state carries no cell table: the table of an earlier, dense setup would name
+// aggregates the new operator lacks, and a checkpoint holding it would be refused.
+TEST(Solver, ASparseCoarseSetupLeavesNoStaleTable) {
+  const CaseConfig c = twoLevelDamBreak(4);
+  Particles<2> p = buildParticles(c);
+  MpsSolver<2> solver{c};
+  solver.initialize(p);
+  for (int s = 0; s < 5; ++s) solver.step(p, kDamBreakDt);
+  const CoarseOperatorState dense = solver.coarseState();
+  ASSERT_GT(dense.age, 0);
+  ASSERT_FALSE(dense.table.empty());
+  // Only a block of fluid stays, and a copy of it goes 100 m away (their interiors still have
+  // unknowns): the grid of 4 l0 cells over them is far larger than 4 × the unknowns.
+  Particles<2> q;
+  for (const double shift : {0.0, 100.0}) {
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.kind[i] != Kind::fluid) continue;
+      if (p.position[i][0] > 0.05 || p.position[i][1] > 0.05) continue;
+      q.add(p.position[i] + Vec<2>(shift, 0.0), Kind::fluid, -1);
+    }
+  }
+  q.owned = q.size();
+  solver.restore(q, solver.time(), q.position);
+  // The dense operator serves out its 4 steps (the far rows in no aggregate), then the setup
+  // on the sparse grid, which marks itself to be set up again next step.
+  CoarseOperatorState sparse;
+  for (int s = 0; s <= c.method.ppe_coarse_reuse; ++s) {
+    const int before = solver.coarseState().age;
+    solver.step(q, kDamBreakDt);
+    sparse = solver.coarseState();
+    if (before >= c.method.ppe_coarse_reuse) break;  // this step set up a new operator
+  }
+  ASSERT_EQ(sparse.age, c.method.ppe_coarse_reuse);  // sparse: not to be reused
+  EXPECT_TRUE(sparse.table.empty());
+  EXPECT_EQ(coarseStateProblem(sparse, 2), "");
+  MpsSolver<2> resumed{c};
+  Particles<2> r = q;
+  EXPECT_NO_THROW(resumed.restore(r, solver.time(), solver.neighbours().origin(), &sparse));
 }
 
 namespace {
