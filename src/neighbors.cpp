@@ -199,7 +199,7 @@ namespace {
 /// the row may be written.
 std::int32_t* rowBuffer(std::size_t size) {
   thread_local std::vector<std::int32_t> buffer;
-  if (buffer.size() < size + 1) buffer.resize(2 * size + 1);
+  if (buffer.size() < size + 1) resizeForOverwrite(buffer, size + 1);
   return buffer.data();
 }
 

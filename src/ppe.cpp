@@ -96,7 +96,7 @@ void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
         if (kind[*j] == Kind::dummy) continue;
         const double r2 = (x[*j] - xi).squaredNorm();
         if (!inSupport(r2, re)) continue;
-        const double w = re / std::sqrt(r2) - 1.0;  // weightFromSquared inside the support
+        const double w = weightFromSquared(r2, re);
         const std::int32_t u = unknown[*j];
         if (u >= 0) {
           const float entry = static_cast<float>(c * w);

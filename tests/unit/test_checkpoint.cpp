@@ -51,6 +51,16 @@ RunState sampleState() {
   return s;
 }
 
+// What readCheckpoint(dir) throws; "" when it reads the checkpoint.
+std::string readError(const fs::path& dir) {
+  try {
+    readCheckpoint(dir);
+  } catch (const CheckpointError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 // A 2 × 2 coarse operator [[4, −1], [−1, 3]] on a 2 × 1 grid of cells.
 CoarseOperatorState sampleCoarse() {
   CoarseOperatorState s;
@@ -136,14 +146,9 @@ TEST(Checkpoint, RefusesAnotherVersionSayingWhatToDo) {
     f.seekp(8);
     f.write(reinterpret_cast<const char*>(&old), sizeof old);
   }
-  try {
-    readCheckpoint(dir);
-    ADD_FAILURE() << "a version-2 checkpoint was read";
-  } catch (const CheckpointError& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("checkpoint version 2"), std::string::npos) << what;
-    EXPECT_NE(what.find("without --resume"), std::string::npos) << what;
-  }
+  const std::string what = readError(dir);
+  EXPECT_NE(what.find("checkpoint version 2"), std::string::npos) << what;
+  EXPECT_NE(what.find("without --resume"), std::string::npos) << what;
   fs::remove_all(dir);
 }
 
@@ -154,32 +159,23 @@ TEST(Checkpoint, RefusesACoarseOperatorIndexingOutsideItself) {
   const fs::path dir = freshDir("coarse");
   const CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.01);
   const Particles<2> p = buildParticles(c);
+  // Why a checkpoint holding `coarse` (alone in the folder: no previous.bin) is refused.
+  auto refusal = [&](const CoarseOperatorState& coarse) {
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    writeCheckpoint(dir, c, sampleState(), p, p.position, coarse);
+    return readError(dir);
+  };
   CoarseOperatorState bad = sampleCoarse();
   bad.inner[1] = 2;  // a 2 × 2 matrix has rows 0 and 1
-  writeCheckpoint(dir, c, sampleState(), p, p.position, bad);
-  EXPECT_THROW(
-      {
-        try {
-          readCheckpoint(dir);
-        } catch (const CheckpointError& e) {
-          EXPECT_NE(std::string(e.what()).find("coarse operator"), std::string::npos) << e.what();
-          throw;
-        }
-      },
-      CheckpointError);
+  EXPECT_NE(refusal(bad).find("coarse operator"), std::string::npos);
   bad = sampleCoarse();
   bad.table[0] = 5;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  writeCheckpoint(dir, c, sampleState(), p, p.position, bad);
-  EXPECT_THROW(readCheckpoint(dir), CheckpointError);
+  EXPECT_NE(refusal(bad).find("coarse operator"), std::string::npos);
   // A table that does not match its grid (a step would read past it).
   bad = sampleCoarse();
   bad.dims = {1000000, 1000000};
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  writeCheckpoint(dir, c, sampleState(), p, p.position, bad);
-  EXPECT_THROW(readCheckpoint(dir), CheckpointError);
+  EXPECT_NE(refusal(bad).find("coarse operator"), std::string::npos);
   fs::remove_all(dir);
 }
 
