@@ -104,6 +104,11 @@ struct MethodConfig {
   // How dummy particles enter the pressure gradient: "mirror" (P of the nearest wall particle
   // of the body, extended hydrostatically), "exclude", or "zero" (P = 0).
   std::string dummy_in_gradient = "mirror";
+  // Particle shifting after the correction (beyond the paper's method): "none", "velocity"
+  // (δr = −A l0 |u| Δt ∇C, Skillen et al. 2013) or "fixed" (δr = −A l0² ∇C, Lind et al.
+  // 2012); none within r_e,small of the free surface (docs/algorithm.md).
+  std::string shifting = "none";
+  double shifting_coefficient = 2.0;    // A
   std::string collision = "koshizuka";  // "none" | "koshizuka" (docs/algorithm.md)
   double collision_distance = 0.85;     // [l0]
   double collision_restitution = 0.2;

@@ -228,13 +228,19 @@ void readPhysics(const TableReader& top, PhysicsConfig& p) {
 
 void readMethod(const TableReader& top, MethodConfig& m) {
   const TableReader r = top.subTable("method");
-  r.expectKeys(
-      {"re_small",          "re_large",           "pressure_gradient",  "source_pnd",
-       "source_velocity",   "compressibility",    "disturbance_speed",  "surface_beta",
-       "surface_delta",     "wall_surface",       "surface_hysteresis", "negative_pressure",
-       "dummy_in_gradient", "collision",          "collision_distance", "collision_restitution",
-       "ppe_tolerance",     "ppe_max_iterations", "ppe_max_failures",   "ppe_preconditioner",
-       "ppe_coarse_size",   "ppe_coarse_reuse",   "neighbor_skin",      "particle_order"});
+  r.expectKeys({"re_small",           "re_large",
+                "pressure_gradient",  "source_pnd",
+                "source_velocity",    "compressibility",
+                "disturbance_speed",  "surface_beta",
+                "surface_delta",      "wall_surface",
+                "surface_hysteresis", "negative_pressure",
+                "dummy_in_gradient",  "collision",
+                "collision_distance", "collision_restitution",
+                "ppe_tolerance",      "ppe_max_iterations",
+                "ppe_max_failures",   "ppe_preconditioner",
+                "ppe_coarse_size",    "ppe_coarse_reuse",
+                "neighbor_skin",      "particle_order",
+                "shifting",           "shifting_coefficient"});
   m.re_small = r.number("re_small", m.re_small, in(1.5, 5.0, "[]"));
   Range re_large_range = in(m.re_small, 6.0, "[]");
   re_large_range.lo_name = "method.re_small";
@@ -252,6 +258,9 @@ void readMethod(const TableReader& top, MethodConfig& m) {
   m.negative_pressure = r.choice("negative_pressure", m.negative_pressure, {"keep", "clip"});
   m.dummy_in_gradient =
       r.choice("dummy_in_gradient", m.dummy_in_gradient, {"mirror", "exclude", "zero"});
+  m.shifting = r.choice("shifting", m.shifting, {"none", "velocity", "fixed"});
+  m.shifting_coefficient =
+      r.number("shifting_coefficient", m.shifting_coefficient, in(0.0, 10.0, "[]"));
   m.collision = r.choice("collision", m.collision, {"none", "koshizuka"});
   m.collision_distance = r.number("collision_distance", m.collision_distance, in(0.0, 1.0, "()"));
   m.collision_restitution =

@@ -89,6 +89,8 @@ void writeMethod(std::ostream& os, const MethodConfig& m) {
      << "surface_hysteresis = " << num(m.surface_hysteresis) << "\n"
      << "negative_pressure = " << str(m.negative_pressure) << "\n"
      << "dummy_in_gradient = " << str(m.dummy_in_gradient) << "\n"
+     << "shifting = " << str(m.shifting) << "\n"
+     << "shifting_coefficient = " << num(m.shifting_coefficient) << "\n"
      << "collision = " << str(m.collision) << "\n"
      << "collision_distance = " << num(m.collision_distance) << "\n"
      << "collision_restitution = " << num(m.collision_restitution) << "\n"

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "kernel.hpp"
@@ -118,20 +119,37 @@ double divergenceAt(const Particles<Dim>& p, const NeighborList<Dim>& nl,
   return Dim / pnd0 * s;
 }
 
-/// ⟨∇φ⟩_i = (d / pnd0) Σ_j φ_ij r_ij w_ij / |r_ij|² for a scalar field, with φ_ij = φ_j − φ_i
-/// (paper Eq. 3). Used by the tests on lattice fields; the pressure gradient is in solver.
-template <int Dim>
-Vec<Dim> gradientAt(const Particles<Dim>& p, const NeighborList<Dim>& nl,
-                    const std::vector<double>& phi, std::size_t i, double re, double pnd0) {
+/// (d / pnd0) Σ_j φ_ij r_ij w_ij / |r_ij|² with φ_ij = phi_ij(j): the MPS gradient sum
+/// (paper Eq. 3) that gradientAt and concentrationGradientAt share.
+template <int Dim, typename PhiIJ>
+Vec<Dim> gradientSum(const Particles<Dim>& p, const NeighborList<Dim>& nl, std::size_t i, double re,
+                     double pnd0, PhiIJ phi_ij) {
   Vec<Dim> s = Vec<Dim>::Zero();
   const NeighborRows rows = nl.within(re);
   for (const auto* j = rows.begin(i); j != rows.end(i); ++j) {
     const Vec<Dim> r = p.position[*j] - p.position[i];
     const double r2 = r.squaredNorm();
     const double w = weightFromSquared(r2, re);
-    if (w > 0.0) s += (phi[*j] - phi[i]) * w / r2 * r;
+    if (w > 0.0) s += phi_ij(*j) * w / r2 * r;
   }
   return Dim / pnd0 * s;
+}
+
+/// The concentration gradient of particle shifting, ⟨∇C⟩_i = (d / pnd0) Σ_j r_ij w_ij / |r_ij|²
+/// over every neighbour (fluid, wall, dummy: those the pnd counts). Zero where the
+/// neighbourhood is a full regular lattice; it points to where the particles are denser.
+template <int Dim>
+Vec<Dim> concentrationGradientAt(const Particles<Dim>& p, const NeighborList<Dim>& nl,
+                                 std::size_t i, double re, double pnd0) {
+  return gradientSum(p, nl, i, re, pnd0, [](std::int32_t) { return 1.0; });
+}
+
+/// ⟨∇φ⟩_i = (d / pnd0) Σ_j φ_ij r_ij w_ij / |r_ij|² for a scalar field, with φ_ij = φ_j − φ_i
+/// (paper Eq. 3). Used by the tests on lattice fields; the pressure gradient is in solver.
+template <int Dim>
+Vec<Dim> gradientAt(const Particles<Dim>& p, const NeighborList<Dim>& nl,
+                    const std::vector<double>& phi, std::size_t i, double re, double pnd0) {
+  return gradientSum(p, nl, i, re, pnd0, [&](std::int32_t j) { return phi[j] - phi[i]; });
 }
 
 /// ⟨∇²φ⟩_i for a scalar field (paper Eq. 3).

@@ -57,6 +57,9 @@ MpsSolver<Dim>::MpsSolver(const CaseConfig& config)
                                                                   : DummyPressure::exclude),
       sort_by_cell_(config.method.particle_order == "cell"),
       collision_(config.method.collision == "koshizuka"),
+      shifting_(config.method.shifting == "velocity" ? Shifting::velocity
+                : config.method.shifting == "fixed"  ? Shifting::fixed
+                                                     : Shifting::none),
       wall_surface_by_pnd_(config.method.wall_surface == "pnd"),
       clip_negative_pressure_(config.method.negative_pressure == "clip"),
       nl_(std::max(re_small_, re_large_), config.method.neighbor_skin * config.particles.spacing,
@@ -194,6 +197,11 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     pressureGradient(p);
     correct(p, dt);
     if (collision_) collide(p, dt);
+  }
+  // 9. Optional particle shifting (beyond the paper's method; off by default).
+  if (shifting_ != Shifting::none) {
+    PhaseTimer t(times_.correction);
+    shift(p, dt);
   }
 
   info.max_speed = std::sqrt(parallelMax(n, 0.0, [&](std::size_t i) {
@@ -549,6 +557,39 @@ void MpsSolver<Dim>::collide(Particles<Dim>& p, double dt) {
     p.position[i] += dt * (work_vec_[i] - p.velocity[i]);
     p.velocity[i] = work_vec_[i];
   });
+}
+
+template <int Dim>
+void MpsSolver<Dim>::shift(Particles<Dim>& p, double dt) {
+  // Fickian particle shifting: δr_i = −D ⟨∇C⟩_i (concentrationGradientAt), with
+  // D = A l0 |u_i| Δt ("velocity", Skillen et al. 2013) or A l0² ("fixed", Lind et al. 2012).
+  // Particles near the free surface (a surface particle, or one with a surface fluid
+  // neighbour within r_e,small) are not shifted: there ∇C is dominated by the missing
+  // neighbours above the surface, which are not a density deficit to fill, and a shift down
+  // it would diffuse the surface outwards (DualSPHysics likewise shifts only below its
+  // free-surface threshold). A shift is capped at 0.2 l0. Velocities are left as they are
+  // (no Taylor correction).
+  const double re = re_small_;
+  const double a = method_.shifting_coefficient;
+  const double cap = 0.2 * l0_;
+  auto& dr = work_vec_;  // scratch: the correction and the collision are done with it
+  dr.resize(p.size());
+  const NeighborRows rows = nl_.within(re);
+  parallelFor(p.size(), [&](std::size_t i) {
+    dr[i] = Vec<Dim>::Zero();
+    if (p.kind[i] != Kind::fluid || p.surface[i] != 0) return;
+    for (const auto* j = rows.begin(i); j != rows.end(i); ++j)
+      if (p.surface[*j] != 0 && p.kind[*j] == Kind::fluid &&
+          (p.position[*j] - p.position[i]).squaredNorm() < re * re)
+        return;
+    const double d =
+        shifting_ == Shifting::velocity ? a * l0_ * p.velocity[i].norm() * dt : a * l0_ * l0_;
+    Vec<Dim> s = -d * concentrationGradientAt(p, nl_, i, re, small_.pnd0);
+    const double len = s.norm();
+    if (len > cap) s *= cap / len;
+    dr[i] = s;
+  });
+  parallelFor(p.size(), [&](std::size_t i) { p.position[i] += dr[i]; });
 }
 
 template class MpsSolver<2>;

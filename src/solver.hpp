@@ -79,6 +79,7 @@ class MpsSolver {
   void pressureGradient(const Particles<Dim>& p);
   void correct(Particles<Dim>& p, double dt);
   void collide(Particles<Dim>& p, double dt);
+  void shift(Particles<Dim>& p, double dt);
   void findMirrors(const Particles<Dim>& p);
   bool refreshNeighbours(Particles<Dim>& p);
   void sortByCell(Particles<Dim>& p);
@@ -102,6 +103,7 @@ class MpsSolver {
   // order_[k] is the particle moved to place k, place_ its inverse.
   std::vector<std::int32_t> order_, place_;
   bool collision_;
+  enum class Shifting { none, velocity, fixed } shifting_;
   bool wall_surface_by_pnd_;     // method.wall_surface = "pnd"
   bool clip_negative_pressure_;  // method.negative_pressure = "clip"
   double dt_ = 0.0;

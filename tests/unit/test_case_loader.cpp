@@ -124,6 +124,8 @@ disturbance_speed = 2.5
 surface_beta = 0.97
 surface_delta = 0.25
 dummy_in_gradient = "zero"
+shifting = "velocity"
+shifting_coefficient = 1.5
 collision = "none"
 collision_distance = 0.45
 collision_restitution = 0
@@ -222,6 +224,8 @@ TEST(CaseLoader, RichCaseLoadsEveryValue) {
   EXPECT_EQ(c.method.surface_beta, 0.97);
   EXPECT_EQ(c.method.surface_delta, 0.25);
   EXPECT_EQ(c.method.dummy_in_gradient, "zero");
+  EXPECT_EQ(c.method.shifting, "velocity");
+  EXPECT_EQ(c.method.shifting_coefficient, 1.5);
   EXPECT_EQ(c.method.collision, "none");
   EXPECT_EQ(c.method.collision_distance, 0.45);
   EXPECT_EQ(c.method.collision_restitution, 0.0);
@@ -238,33 +242,33 @@ TEST(CaseLoader, RichCaseLoadsEveryValue) {
 
   ASSERT_EQ(c.fluids.size(), 2u);
   EXPECT_EQ(c.fluids[0].name, "reservoir");
-  EXPECT_EQ(c.fluids[0].line, 52);
+  EXPECT_EQ(c.fluids[0].line, 54);
   EXPECT_EQ(c.fluids[0].velocity, (Point2{0.0, 0.0}));
   EXPECT_EQ(c.fluids[0].shape.kind, "box");
-  EXPECT_EQ(c.fluids[0].shape.line, 54);
+  EXPECT_EQ(c.fluids[0].shape.line, 56);
   EXPECT_EQ(c.fluids[0].shape.max, (Point2{0.3, 0.3}));
   EXPECT_EQ(c.fluids[1].velocity, (Point2{0.1, 0.0}));
   EXPECT_EQ(c.fluids[1].shape.kind, "polygon");
-  EXPECT_EQ(c.fluids[1].shape.line, 59);
+  EXPECT_EQ(c.fluids[1].shape.line, 61);
   ASSERT_EQ(c.fluids[1].shape.points.size(), 4u);
   EXPECT_EQ(c.fluids[1].shape.points[2], (Point2{0.8, 0.12}));
 
   ASSERT_EQ(c.bodies.size(), 2u);
   EXPECT_EQ(c.bodies[0].name, "tank");
-  EXPECT_EQ(c.bodies[0].line, 61);
+  EXPECT_EQ(c.bodies[0].line, 63);
   ASSERT_EQ(c.bodies[0].shapes.size(), 1u);
   EXPECT_EQ(c.bodies[0].shapes[0].kind, "tank");
-  EXPECT_EQ(c.bodies[0].shapes[0].line, 63);
+  EXPECT_EQ(c.bodies[0].shapes[0].line, 65);
   EXPECT_EQ(c.bodies[0].shapes[0].max, (Point2{1.0, 0.45}));
   ASSERT_EQ(c.bodies[1].shapes.size(), 2u);
   EXPECT_EQ(c.bodies[1].shapes[0].kind, "box");
-  EXPECT_EQ(c.bodies[1].shapes[0].line, 68);
+  EXPECT_EQ(c.bodies[1].shapes[0].line, 70);
   EXPECT_EQ(c.bodies[1].shapes[1].kind, "polygon");
-  EXPECT_EQ(c.bodies[1].shapes[1].line, 69);
+  EXPECT_EQ(c.bodies[1].shapes[1].line, 71);
 
   ASSERT_EQ(c.probes.size(), 6u);
   const ProbeConfig& deck = c.probes[0];
-  EXPECT_EQ(deck.line, 72);
+  EXPECT_EQ(deck.line, 74);
   EXPECT_EQ(deck.type, "force");
   EXPECT_EQ(deck.body, "structure");
   EXPECT_TRUE(deck.has_region);
@@ -717,6 +721,8 @@ void expectEqualCases(const CaseConfig& a, const CaseConfig& b) {
   EXPECT_EQ(m.surface_beta, n.surface_beta);
   EXPECT_EQ(m.surface_delta, n.surface_delta);
   EXPECT_EQ(m.dummy_in_gradient, n.dummy_in_gradient);
+  EXPECT_EQ(m.shifting, n.shifting);
+  EXPECT_EQ(m.shifting_coefficient, n.shifting_coefficient);
   EXPECT_EQ(m.collision, n.collision);
   EXPECT_EQ(m.collision_distance, n.collision_distance);
   EXPECT_EQ(m.collision_restitution, n.collision_restitution);

@@ -388,6 +388,28 @@ TEST(Operators, DivergenceOfLinearFieldIsExactOnLattice) {
   EXPECT_NEAR(divergenceAt(f.p, f.nl, u, f.centre, 2.1 * f.l0, c.pnd0), 2.0, 1e-9);
 }
 
+// The concentration gradient of particle shifting: zero on the full lattice (odd moments
+// vanish), and for the centre particle moved by δ along x it points along +x (towards the
+// neighbours it came closer to: −D ∇C moves it back), with no y part (mirror symmetry) and,
+// for δ ≪ l0, in proportion to δ (a restoring term, linear to O(δ²): halving δ = 0.02 l0
+// halves it to 1 %).
+TEST(Operators, ConcentrationGradientVanishesOnTheLatticeAndRestoresADisplacedParticle) {
+  LatticeFixture f;
+  const double re = 2.1 * f.l0;
+  const double pnd0 = latticeConstants<2>(re, f.l0).pnd0;
+  EXPECT_LT(concentrationGradientAt(f.p, f.nl, f.centre, re, pnd0).norm() * f.l0, 1e-12);
+  const Vec<2> node = f.p.position[f.centre];
+  auto gradientWhenMovedBy = [&](double delta) {
+    f.p.position[f.centre] = node + Vec<2>(delta * f.l0, 0.0);
+    return concentrationGradientAt(f.p, f.nl, f.centre, re, pnd0);
+  };
+  const Vec<2> g = gradientWhenMovedBy(0.02);
+  const Vec<2> half = gradientWhenMovedBy(0.01);
+  EXPECT_GT(g[0], 0.0);
+  EXPECT_LT(std::abs(g[1]), 1e-12 * g[0]);
+  EXPECT_NEAR(g[0] / half[0], 2.0, 0.02);
+}
+
 namespace {
 /// Half-plane of fluid, 30 columns × 12 rows at l0 = 1 cm; the top row is the flat surface.
 struct SurfaceBlock {

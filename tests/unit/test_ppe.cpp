@@ -427,6 +427,68 @@ TEST(Solver, ClippedPressuresAreTheSolvedOnesAboveZero) {
   EXPECT_GT(negative, 0u);
 }
 
+// method.shifting = "fixed": shifting is the last thing a step does, so a step with it and
+// one without differ by the shifts alone, and those are −A l0² ⟨∇C⟩ at the unshifted
+// positions (none within r_e,small of a free-surface particle; the 0.2 l0 cap is not reached
+// here). Still water with one interior particle moved by 0.1 l0: it is shifted back towards
+// its node and its neighbours make room; particles farther away, whose neighbourhood is a
+// full lattice (walls and dummies complete it), are not shifted.
+TEST(Solver, FixedShiftingMovesParticlesDownTheConcentrationGradient) {
+  CaseConfig config = test::tankCase(0.1, 0.04, 0.06, 0.005);
+  Particles<2> plain = buildParticles(config);
+  std::size_t moved = plain.size();
+  for (std::size_t i = 0; i < plain.size(); ++i)
+    if (plain.kind[i] == Kind::fluid && (plain.position[i] - Vec<2>(0.0525, 0.0225)).norm() < 1e-9)
+      moved = i;
+  ASSERT_LT(moved, plain.size());
+  plain.position[moved][0] += 0.1 * 0.005;
+  const std::int32_t moved_id = plain.id[moved];
+  Particles<2> shifted = plain;
+  MpsSolver<2> plain_solver{config};
+  config.method.shifting = "fixed";
+  config.method.shifting_coefficient = 0.05;
+  MpsSolver<2> shift_solver{config};
+  plain_solver.initialize(plain);
+  shift_solver.initialize(shifted);
+  plain_solver.step(plain, 1e-4);
+  shift_solver.step(shifted, 1e-4);
+  // The solvers sort by cell, the same way: find the moved particle by its id.
+  moved = static_cast<std::size_t>(std::find(plain.id.begin(), plain.id.end(), moved_id) -
+                                   plain.id.begin());
+  ASSERT_LT(moved, plain.size());
+  const double l0 = 0.005;
+  const double re = 2.1 * l0;
+  std::size_t shifted_count = 0;
+  for (std::size_t i = 0; i < plain.size(); ++i) {
+    ASSERT_EQ(plain.id[i], shifted.id[i]);
+    const Vec<2> s = shifted.position[i] - plain.position[i];
+    if (plain.kind[i] != Kind::fluid) {
+      EXPECT_EQ(s.norm(), 0.0);
+      continue;
+    }
+    Vec<2> expected =
+        -0.05 * l0 * l0 *
+        concentrationGradientAt(plain, plain_solver.neighbours(), i, re, plain_solver.small().pnd0);
+    bool near_surface = false;
+    for (std::size_t j = 0; j < plain.size(); ++j)
+      near_surface = near_surface || (plain.kind[j] == Kind::fluid && plain.surface[j] != 0 &&
+                                      (plain.position[j] - plain.position[i]).norm() < re);
+    if (near_surface) expected.setZero();
+    EXPECT_LT((s - expected).norm(), 1e-15) << "particle " << i;
+    if (s.norm() > 1e-6 * l0) ++shifted_count;
+    // Far from the moved particle only the one step's compression under gravity (~1e-7 l0)
+    // disturbs the lattice: shifts of ~1e-6 l0, against ~1e-3 l0 next to it.
+    if ((plain.position[i] - plain.position[moved]).norm() > 2.2 * re) {
+      EXPECT_LT(s.norm(), 1e-5 * l0) << "particle " << i << " at " << plain.position[i].transpose();
+    }
+  }
+  const Vec<2> back = shifted.position[moved] - plain.position[moved];
+  // Back towards its node (measured: 0.0098 l0 with A = 0.05), not past it.
+  EXPECT_LT(back[0], -0.005 * l0);
+  EXPECT_GT(back[0], -0.1 * l0);
+  EXPECT_GT(shifted_count, 1u);  // its neighbours make room as well
+}
+
 namespace {
 /// A small dam break (water 0.1 m x 0.1 m in the corner of a 0.2 m tank, l0 = 5 mm): enough
 /// motion in 200 steps of 0.5 ms for the lists to be rebuilt, and the particles resorted,
