@@ -16,7 +16,90 @@ template <int Dim>
 bool NeighborList<Dim>::stale(const Particles<Dim>& particles) const {
   if (built_at_.size() != particles.size()) return true;
   const auto [d1, d2] = twoLargestDisplacements(particles);
-  return !(d1 + d2 < skin_);  // NaN: stale
+  if (d1 + d2 < skin_) return false;  // no two particles can have closed in by the skin
+  if (!std::isfinite(d1)) return true;
+  return !relativeDisplacementsBelowSkin(particles);
+}
+
+template <int Dim>
+bool NeighborList<Dim>::relativeDisplacementsBelowSkin(const Particles<Dim>& particles) const {
+  // A pair missing from the lists was at least cutoff + skin apart at the build; it is now
+  // within the cut-off only if |Δr_j − Δr_i| ≥ skin. Such a pair is now in one cell or two
+  // neighbouring ones of a grid of side ≥ cutoff over the current positions, so it suffices
+  // that for every such pair of cells (A, B) the box bounding the displacements Δr of both
+  // has a diagonal below the skin: it bounds |Δr_j − Δr_i| of every pair in A ∪ B. Unlike
+  // the two largest displacements this does not see a translation (a jet moving as one
+  // piece, a particle thrown far from the rest), only how far particles moved against
+  // their surroundings. False (rebuild) when the grid would have more cells than n / 2.
+  const std::size_t n = particles.size();
+  if (n == 0) return true;
+  Vec<Dim> lo = particles.position[0], hi = lo;
+  for (const auto& x : particles.position) {
+    lo = lo.cwiseMin(x);
+    hi = hi.cwiseMax(x);
+  }
+  std::array<long, 3> dims{1, 1, 1};
+  double cells = 1.0;
+  for (int d = 0; d < Dim; ++d) {
+    const double span = std::floor((hi[d] - lo[d]) / cutoff_) + 1.0;
+    cells *= span;
+    if (!(cells <= 0.5 * static_cast<double>(n) + 64.0)) return false;
+    dims[d] = static_cast<long>(span);
+  }
+  // Per cell, the box of its displacements: lower corner then upper, Dim values each.
+  auto& box = displacement_box_;
+  box.assign(static_cast<std::size_t>(cells) * 2 * Dim, std::numeric_limits<double>::infinity());
+  for (std::size_t c = 0; c < static_cast<std::size_t>(cells); ++c)
+    for (int d = 0; d < Dim; ++d)
+      box[(c * 2 + 1) * Dim + d] = -std::numeric_limits<double>::infinity();
+  auto cellOf = [&](const Vec<Dim>& x) {
+    std::size_t c = 0;
+    for (int d = Dim - 1; d >= 0; --d) {
+      const long k =
+          std::clamp(static_cast<long>(std::floor((x[d] - lo[d]) / cutoff_)), 0L, dims[d] - 1);
+      c = c * static_cast<std::size_t>(dims[d]) + static_cast<std::size_t>(k);
+    }
+    return c;
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t c = cellOf(particles.position[i]);
+    const Vec<Dim> dr = particles.position[i] - built_at_[i];
+    for (int d = 0; d < Dim; ++d) {
+      box[c * 2 * Dim + d] = std::min(box[c * 2 * Dim + d], dr[d]);
+      box[(c * 2 + 1) * Dim + d] = std::max(box[(c * 2 + 1) * Dim + d], dr[d]);
+    }
+  }
+  const double skin2 = skin_ * skin_;
+  auto empty = [&](std::size_t c) { return !(box[c * 2 * Dim] <= box[(c * 2 + 1) * Dim]); };
+  // Each pair of neighbouring cells once: B at an offset in {−1, 0, 1}^Dim, B ≥ A.
+  constexpr int kOffsets = Dim == 2 ? 9 : 27;
+  for (std::size_t ca = 0; ca < static_cast<std::size_t>(cells); ++ca) {
+    if (empty(ca)) continue;
+    std::array<long, 3> a{0, 0, 0};
+    for (std::size_t d = 0, r = ca; d < static_cast<std::size_t>(Dim); ++d) {
+      a[d] = static_cast<long>(r % static_cast<std::size_t>(dims[d]));
+      r /= static_cast<std::size_t>(dims[d]);
+    }
+    for (int o = 0; o < kOffsets; ++o) {
+      std::size_t cb = 0;
+      bool inside = true;
+      for (int d = Dim - 1; d >= 0; --d) {
+        const int step = d == 0 ? 1 : d == 1 ? 3 : 9;
+        const long b = a[d] + (o / step) % 3 - 1;
+        inside = inside && b >= 0 && b < dims[d];
+        cb = cb * static_cast<std::size_t>(dims[d]) + static_cast<std::size_t>(std::max(b, 0L));
+      }
+      if (!inside || cb < ca || empty(cb)) continue;
+      double diag2 = 0.0;
+      for (int d = 0; d < Dim; ++d) {
+        const double low = std::min(box[ca * 2 * Dim + d], box[cb * 2 * Dim + d]);
+        const double high = std::max(box[(ca * 2 + 1) * Dim + d], box[(cb * 2 + 1) * Dim + d]);
+        diag2 += (high - low) * (high - low);
+      }
+      if (!(diag2 < skin2)) return false;
+    }
+  }
+  return true;
 }
 
 template <int Dim>

@@ -1,6 +1,7 @@
 // Cell-list neighbour search producing Verlet lists (cut-off r_list = r_e,large + skin),
-// rebuilt only when the two largest displacements since the last build sum to the skin, and
-// optionally a second, inner list (r_e,small + skin) for the small-radius operators.
+// rebuilt only when two particles may have moved by the skin against each other since the
+// last build, and optionally a second, inner list (r_e,small + skin) for the small-radius
+// operators.
 #pragma once
 
 #include <algorithm>
@@ -33,13 +34,14 @@ class NeighborList {
         skin_(skin),
         inner_cutoff_(inner_cutoff > 0.0 && inner_cutoff < cutoff ? inner_cutoff : 0.0) {}
 
-  /// Rebuilds if needed for the current positions (when the two largest displacements since
-  /// the last build sum to the skin or more); returns true when it rebuilt.
+  /// Rebuilds if needed for the current positions (stale()); returns true when it rebuilt.
   /// Rows are built for fluid and wall particles; dummy particles get empty rows (they
   /// need no operator of their own) but appear as neighbours of the others.
   bool update(const Particles<Dim>& particles);
-  /// True when the lists may miss a pair within the cutoff: the particle count changed, or
-  /// the two largest displacements since the build sum to the skin or more (or are NaN).
+  /// True when the lists may miss a pair within the cutoff: the particle count changed, a
+  /// position is not finite, or the two largest displacements since the build sum to the
+  /// skin or more and two particles in neighbouring cells (side ≥ cutoff) may have moved by
+  /// the skin against each other (relativeDisplacementsBelowSkin()).
   bool stale(const Particles<Dim>& particles) const;
   /// Unconditional rebuild at the current positions.
   void build(const Particles<Dim>& particles) { build(particles, particles.position); }
@@ -68,10 +70,9 @@ class NeighborList {
   std::size_t entries() const { return index_.size(); }
   /// Rows holding every pair closer than `radius` (≤ cutoff) at the current positions, in
   /// increasing index order: the inner list when radius ≤ inner cutoff, else the full one.
-  /// Both hold all such pairs for the same reason (no two particles moved a skin together
-  /// since the build, update()),
-  /// and an operator whose terms vanish beyond `radius` gets the same sum, bit for bit, from
-  /// either.
+  /// Both hold all such pairs for the same reason (no two particles moved a skin against
+  /// each other since the build, update()), and an operator whose terms vanish beyond
+  /// `radius` gets the same sum, bit for bit, from either.
   NeighborRows within(double radius) const {
     if (inner_cutoff_ > 0.0 && radius <= inner_cutoff_)
       return {inner_start_.data(), inner_index_.data()};
@@ -83,6 +84,9 @@ class NeighborList {
 
  private:
   std::array<double, 2> twoLargestDisplacements(const Particles<Dim>& particles) const;
+  /// True when no two particles in neighbouring cells (side ≥ cutoff) of the current
+  /// positions have moved by the skin or more against each other since the build.
+  bool relativeDisplacementsBelowSkin(const Particles<Dim>& particles) const;
   /// Grid of cells of side hc_ >= (cutoff + skin) / 2 over `x`, cell of every particle and
   /// the cell list (counting sort by cell); sets contiguous_ when x is already in cell order.
   void makeGrid(const std::vector<Vec<Dim>>& x);
@@ -111,6 +115,8 @@ class NeighborList {
   std::vector<std::uint32_t> cell_start_;
   std::vector<std::int32_t> cell_items_;
   std::vector<std::uint32_t> cell_of_;
+  // Scratch of relativeDisplacementsBelowSkin(): per cell the box of the displacements.
+  mutable std::vector<double> displacement_box_;
 };
 
 }  // namespace greenmps

@@ -555,6 +555,8 @@ void RunLoop::finish(double wall) {
   log_ << "# phases [s]: neighbours " << pt.neighbours << " predictor " << pt.predictor
        << " pnd+surface " << pt.pnd_surface << " assembly " << pt.assembly << " solve " << pt.solve
        << " correction " << pt.correction << "\n";
+  log_ << "# neighbour lists built " << solver_->neighbours().builds() << " times in "
+       << st_.steps - steps_begin_ << " steps\n";
   log_ << "# fluid particles removed outside the domain: " << st_.removed_total << "\n";
   log_.flush();
 

@@ -290,19 +290,81 @@ TEST(Neighbours, FarFlungParticlesDoNotBlowUpTheGrid) {
         << "row " << i;
 }
 
-TEST(Neighbours, RebuildsWhenTheTwoLargestDisplacementsReachTheSkin) {
+// The rebuild criterion: relative displacements against the skin. Cells of the check are
+// 0.04 m (the cut-off): the 0.1 m block spans 3 × 3 of them.
+TEST(Neighbours, RebuildsWhenTwoParticlesMoveTheSkinAgainstEachOther) {
   Particles<2> p = test::fluidBlock(10, 10, 0.01);
   NeighborList<2> nl(0.04, 0.004);
   EXPECT_TRUE(nl.update(p));
   p.position[3][0] += 0.0035;  // one particle alone, 0.0035 < skin: no pair can be missed
   EXPECT_FALSE(nl.update(p));
-  p.position[57][1] -= 0.0004;  // the two largest now sum to 0.0039 < skin
+  // The two largest displacements now sum to 0.0041 >= skin, but particle 3 at (0.035,
+  // 0.005) and 60 at (0.005, 0.065) moved only 0.00355 against each other.
+  p.position[60][1] += 0.0006;
   EXPECT_FALSE(nl.update(p));
-  p.position[60][1] += 0.0006;  // 0.0035 + 0.0006 >= skin
+  p.position[4][0] -= 0.0006;  // 4, next to 3, the other way: 0.0041 against it
   EXPECT_TRUE(nl.update(p));
   EXPECT_EQ(nl.builds(), 2);
+  // The whole block moved as one by five skins: nothing moved against anything.
+  for (auto& x : p.position) x += Vec<2>(0.02, -0.01);
+  EXPECT_FALSE(nl.update(p));
+  // Opposite corners, in cells that are not neighbours, 0.0071 towards each other: they are
+  // still 0.12 m apart, so no rebuild; the same towards a neighbour of particle 0 would be.
+  p.position[0] += Vec<2>(0.0025, 0.0025);
+  p.position[99] -= Vec<2>(0.0025, 0.0025);
+  EXPECT_FALSE(nl.update(p));
+  p.position[11] -= Vec<2>(0.0025, 0.0025);
+  EXPECT_TRUE(nl.update(p));
   p.position[3][0] = std::numeric_limits<double>::quiet_NaN();  // a NaN always rebuilds
   EXPECT_TRUE(nl.update(p));
+}
+
+// The criterion is exact in the direction that matters: whenever it says "not stale", the
+// lists hold every pair within the cut-off (brute force). 120 trials: a random translation
+// of everything by up to 0.05 m (five skins) and random moves of up to 0.009 m for a random
+// share of the particles, so both answers occur, and "not stale" also where the two largest
+// displacements alone would have rebuilt.
+TEST(Neighbours, ListsAreCompleteWheneverTheyAreNotStale) {
+  std::mt19937 rng(51);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Particles<2> base;
+  for (int k = 0; k < 400; ++k)
+    base.add(Vec<2>(0.5 * u(rng), 0.25 * u(rng)), k % 7 == 0 ? Kind::dummy : Kind::fluid, -1);
+  int fresh = 0, fresh_by_relative = 0, stale = 0;
+  for (int trial = 0; trial < 120; ++trial) {
+    Particles<2> p = base;
+    NeighborList<2> nl(0.04, 0.01);
+    nl.build(p);
+    const Vec<2> shift(0.1 * u(rng) - 0.05, 0.1 * u(rng) - 0.05);
+    const double share = u(rng), amplitude = 0.009 * u(rng);
+    double d1 = 0.0, d2 = 0.0;
+    for (auto& x : p.position) {
+      Vec<2> d = shift;
+      if (u(rng) < share) d += amplitude * Vec<2>(2.0 * u(rng) - 1.0, 2.0 * u(rng) - 1.0);
+      x += d;
+      const double m = d.norm();
+      if (m > d1) {
+        d2 = d1;
+        d1 = m;
+      } else if (m > d2) {
+        d2 = m;
+      }
+    }
+    if (nl.stale(p)) {
+      ++stale;
+      continue;
+    }
+    ++fresh;
+    fresh_by_relative += d1 + d2 >= 0.01;
+    std::set<std::pair<int, int>> in_list;
+    for (const auto& pair : listPairs(p, nl)) in_list.insert(pair);
+    for (const auto& pair : bruteForcePairs(p, 0.04))
+      ASSERT_TRUE(in_list.count(pair))
+          << "trial " << trial << ": " << pair.first << " " << pair.second;
+  }
+  EXPECT_GT(stale, 10);
+  EXPECT_GT(fresh, 10);
+  EXPECT_GT(fresh_by_relative, 10);
 }
 
 // The lists stay exact under the relaxed criterion: random displacements that keep the two
