@@ -12,12 +12,74 @@
 #include "kernel.hpp"
 #include "neighbors.hpp"
 #include "operators.hpp"
+#include "parallel.hpp"
 #include "test_helpers.hpp"
 
 using namespace greenmps;
 
 // SPEC §2 check values (4 decimals given there; the sums are exact, so 1e-4 is the
 // precision of the quoted numbers, not a loosened tolerance).
+// The balanced split of the parallel loops: the bounds always cover [0, n) in order, and
+// the weights move to the measured speeds. A thread that took twice as long for the same
+// items ends with a third of them (2:1 speeds), within 1 % after 20 runs (the step halves
+// the distance each run).
+TEST(Parallel, LoopBalanceFollowsTheThreadsSpeeds) {
+  detail::LoopBalance balance;
+  std::array<std::size_t, detail::LoopBalance::kMaxThreads + 1> bound{};
+  std::array<double, detail::LoopBalance::kMaxThreads> seconds{};
+  balance.split(1001, 2, bound);
+  EXPECT_EQ(bound[0], 0u);
+  EXPECT_EQ(bound[1], 501u);  // even at first (500.5 rounded)
+  EXPECT_EQ(bound[2], 1001u);
+  for (int run = 0; run < 20; ++run) {
+    balance.split(100000, 2, bound);
+    // Thread 0 does an item in 2 µs, thread 1 in 1 µs.
+    seconds[0] = 2e-6 * static_cast<double>(bound[1] - bound[0]);
+    seconds[1] = 1e-6 * static_cast<double>(bound[2] - bound[1]);
+    balance.learn(bound, seconds);
+  }
+  EXPECT_NEAR(balance.weight[0], 1.0 / 3.0, 0.01);
+  EXPECT_NEAR(balance.weight[0] + balance.weight[1], 1.0, 1e-12);
+  // A run too short to measure teaches nothing.
+  const double before = balance.weight[0];
+  seconds[0] = 1e-7;
+  balance.learn(bound, seconds);
+  EXPECT_EQ(balance.weight[0], before);
+  // Three threads, one of them stalled: it keeps a floor share, the bounds stay ordered.
+  for (int run = 0; run < 20; ++run) {
+    balance.split(9000, 3, bound);
+    for (int t = 0; t < 3; ++t)
+      seconds[t] = (t == 1 ? 1e-3 : 1e-7) * static_cast<double>(bound[t + 1] - bound[t]);
+    balance.learn(bound, seconds);
+  }
+  balance.split(9000, 3, bound);
+  EXPECT_GE(balance.weight[1], 0.2 / 3.0);  // at least a fifth of an even share
+  EXPECT_LE(bound[1], bound[2]);
+  EXPECT_EQ(bound[3], 9000u);
+}
+
+// Every item is visited once, whatever the split has learned, and the blocked sums are the
+// same on 1 and 2 threads, bit for bit.
+TEST(Parallel, LoopsVisitEveryItemOnceAndSumTheSameOnAnyThreadCount) {
+  const int threads = threadCount();
+  std::vector<double> x(50000);
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = std::sin(0.37 * static_cast<double>(i));
+  std::vector<double> sums;
+  for (int t : {1, 2}) {
+    setThreadCount(t);
+    for (int run = 0; run < 5; ++run) {
+      std::vector<int> visits(x.size(), 0);
+      parallelFor(x.size(), [&](std::size_t i) { ++visits[i]; });
+      EXPECT_EQ(std::count(visits.begin(), visits.end(), 1), static_cast<long>(x.size()));
+      sums.push_back(deterministicSum(x.size(), [&](std::size_t i) { return x[i] * x[i]; }));
+      EXPECT_EQ(parallelMax(x.size(), -1.0, [&](std::size_t i) { return x[i]; }),
+                *std::max_element(x.begin(), x.end()));
+    }
+  }
+  setThreadCount(threads);
+  for (double s : sums) EXPECT_EQ(s, sums[0]);
+}
+
 TEST(Lattice, SmallRadiusMatchesSpec) {
   const auto c = latticeConstants<2>(2.1, 1.0);
   EXPECT_NEAR(c.pnd0, 6.5397, 1e-4);
