@@ -82,6 +82,9 @@ struct PhysicsConfig {
   double gravity_ramp = 0.0;            // [s]: g grows as (1 − cos(π t/T))/2 over T; 0 = at once
 };
 
+/// The default A of method.shifting = "fixed" (stable for A <= 0.5: src/case_loader.cpp).
+inline constexpr double kFixedShiftingCoefficient = 0.01;
+
 /// The numerical method (SPEC §2). Every choice the paper leaves open is a named option.
 struct MethodConfig {
   double re_small = 2.1;                  // r_e for pnd, gradient, divergence, free surface [l0]
@@ -108,7 +111,7 @@ struct MethodConfig {
   // (δr = −A l0 |u| Δt ∇C, Skillen et al. 2013) or "fixed" (δr = −A l0² ∇C, Lind et al.
   // 2012); none within r_e,small of the free surface (docs/algorithm.md).
   std::string shifting = "none";
-  double shifting_coefficient = 2.0;    // A
+  double shifting_coefficient = 2.0;    // A ("velocity"; "fixed": kFixedShiftingCoefficient)
   std::string collision = "koshizuka";  // "none" | "koshizuka" (docs/algorithm.md)
   double collision_distance = 0.85;     // [l0]
   double collision_restitution = 0.2;

@@ -259,8 +259,15 @@ void readMethod(const TableReader& top, MethodConfig& m) {
   m.dummy_in_gradient =
       r.choice("dummy_in_gradient", m.dummy_in_gradient, {"mirror", "exclude", "zero"});
   m.shifting = r.choice("shifting", m.shifting, {"none", "velocity", "fixed"});
+  // "fixed" moves a particle δ off its lattice node by about 1.96 A δ back (the lattice
+  // gain of ⟨∇C⟩): past its node, and growing, for A ≳ 1; A <= 0.5 keeps it on its side.
+  // Its default is small; "velocity" scales with the Courant number and takes DualSPHysics'.
+  const bool fixed_shift = m.shifting == "fixed";
+  Range shift_range = in(0.0, fixed_shift ? 0.5 : 10.0, "[]");
+  if (fixed_shift) shift_range.hi_name = "the stable limit of \"fixed\" shifting";
   m.shifting_coefficient =
-      r.number("shifting_coefficient", m.shifting_coefficient, in(0.0, 10.0, "[]"));
+      r.number("shifting_coefficient",
+               fixed_shift ? kFixedShiftingCoefficient : m.shifting_coefficient, shift_range);
   m.collision = r.choice("collision", m.collision, {"none", "koshizuka"});
   m.collision_distance = r.number("collision_distance", m.collision_distance, in(0.0, 1.0, "()"));
   m.collision_restitution =

@@ -38,10 +38,13 @@ bool NeighborList<Dim>::relativeDisplacementsBelowSkin(const Particles<Dim>& par
     lo = lo.cwiseMin(x);
     hi = hi.cwiseMax(x);
   }
+  // Cells a little wider than the cut-off, so that rounding in (x − lo) / side cannot put a
+  // pair closer than the cut-off two cells apart.
+  const double side = cutoff_ * (1.0 + 1e-9);
   std::array<long, 3> dims{1, 1, 1};
   double cells = 1.0;
   for (int d = 0; d < Dim; ++d) {
-    const double span = std::floor((hi[d] - lo[d]) / cutoff_) + 1.0;
+    const double span = std::floor((hi[d] - lo[d]) / side) + 1.0;
     cells *= span;
     if (!(cells <= 0.5 * static_cast<double>(n) + 64.0)) return false;
     dims[d] = static_cast<long>(span);
@@ -55,8 +58,8 @@ bool NeighborList<Dim>::relativeDisplacementsBelowSkin(const Particles<Dim>& par
   auto cellOf = [&](const Vec<Dim>& x) {
     std::size_t c = 0;
     for (int d = Dim - 1; d >= 0; --d) {
-      const long k =
-          std::clamp(static_cast<long>(std::floor((x[d] - lo[d]) / cutoff_)), 0L, dims[d] - 1);
+      const double f = std::floor((x[d] - lo[d]) / side);
+      const long k = std::isfinite(f) ? std::clamp(static_cast<long>(f), 0L, dims[d] - 1) : 0L;
       c = c * static_cast<std::size_t>(dims[d]) + static_cast<std::size_t>(k);
     }
     return c;

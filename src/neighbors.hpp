@@ -41,7 +41,8 @@ class NeighborList {
   /// True when the lists may miss a pair within the cutoff: the particle count changed, a
   /// position is not finite, or the two largest displacements since the build sum to the
   /// skin or more and two particles in neighbouring cells (side ≥ cutoff) may have moved by
-  /// the skin against each other (relativeDisplacementsBelowSkin()).
+  /// the skin against each other (relativeDisplacementsBelowSkin()). Not safe to call from
+  /// two threads at once on one list: it uses the list's scratch.
   bool stale(const Particles<Dim>& particles) const;
   /// Unconditional rebuild at the current positions.
   void build(const Particles<Dim>& particles) { build(particles, particles.position); }

@@ -73,8 +73,17 @@ template <class Body>
 void balancedRanges(LoopBalance& balance, std::size_t n, Body&& body,
                     std::size_t measured_from = 4096) {
   const int team = omp_get_max_threads();
-  if (team <= 1 || team > LoopBalance::kMaxThreads) {
+  if (team <= 1) {
     body(0, std::size_t{0}, n);
+    return;
+  }
+  if (team > LoopBalance::kMaxThreads) {  // more threads than weights: an even split
+#pragma omp parallel
+    {
+      const auto size = static_cast<std::size_t>(omp_get_num_threads());
+      const auto k = static_cast<std::size_t>(omp_get_thread_num());
+      body(omp_get_thread_num(), n * k / size, n * (k + 1) / size);
+    }
     return;
   }
   std::array<std::size_t, LoopBalance::kMaxThreads + 1> bound{};
@@ -159,15 +168,16 @@ double deterministicSum(std::size_t n, F&& f) {
 template <class F>
 double parallelMax(std::size_t n, double init, F&& f) {
   thread_local detail::LoopBalance balance;  // one per call site (and calling thread)
-  std::array<double, detail::LoopBalance::kMaxThreads> part;
-  part.fill(init);
+  thread_local std::vector<double> part;     // one maximum per thread of the team
+  part.assign(static_cast<std::size_t>(std::max(omp_get_max_threads(), 1)), init);
+  double* const out = part.data();  // the calling thread's: the team writes through this
   detail::balancedRanges(balance, n, [&](int t, std::size_t lo, std::size_t hi) {
     double m = init;
     for (std::size_t i = lo; i < hi; ++i) {
       const double v = f(i);
       if (v > m) m = v;
     }
-    part[static_cast<std::size_t>(t)] = m;
+    out[t] = m;
   });
   double m = init;
   for (const double v : part)

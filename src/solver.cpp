@@ -200,6 +200,11 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
   }
   // 9. Optional particle shifting (beyond the paper's method; off by default).
   if (shifting_ != Shifting::none) {
+    {
+      // The correction and the collision moved the particles since the lists were checked.
+      PhaseTimer t(times_.neighbours);
+      info.neighbours_rebuilt = refreshNeighbours(p) || info.neighbours_rebuilt;
+    }
     PhaseTimer t(times_.correction);
     shift(p, dt);
   }

@@ -435,6 +435,16 @@ end = 1e-4
                     "case.toml:7: time.end = 1e-4 must be >= time.step (0.001)");
   EXPECT_CASE_ERROR(kMinimal + "[method]\nre_small = 3\nre_large = 2.5\n",
                     "case.toml:13: method.re_large = 2.5 must be >= method.re_small (3)");
+  // "fixed" shifting past its stable limit, with the reason in the bound's name.
+  EXPECT_CASE_ERROR(kMinimal + "[method]\nshifting = \"fixed\"\nshifting_coefficient = 2\n",
+                    "case.toml:13: method.shifting_coefficient = 2 must be <= the stable limit "
+                    "of \"fixed\" shifting (0.5)");
+  EXPECT_EQ(loadCaseFromString(kMinimal + "[method]\nshifting = \"fixed\"\n", "case.toml")
+                .method.shifting_coefficient,
+            kFixedShiftingCoefficient);
+  EXPECT_EQ(loadCaseFromString(kMinimal + "[method]\nshifting = \"velocity\"\n", "case.toml")
+                .method.shifting_coefficient,
+            2.0);
   EXPECT_CASE_ERROR(kMinimal + "[method]\nsurface_beta = 1\n",
                     "case.toml:12: method.surface_beta = 1 must be < 1");
   EXPECT_CASE_ERROR(kMinimal + "[method]\nppe_max_iterations = 0\n",

@@ -1,6 +1,7 @@
 // Kernel constants, neighbour search, operators and free-surface detection against
 // lattice sums, brute force and analytic fields.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -58,8 +59,45 @@ TEST(Parallel, LoopBalanceFollowsTheThreadsSpeeds) {
   EXPECT_EQ(bound[3], 9000u);
 }
 
-// Every item is visited once, whatever the split has learned, and the blocked sums are the
-// same on 1 and 2 threads, bit for bit.
+// Every item is visited once by balancedRanges for uneven shares (set by hand: the loops
+// below are too short for the split to learn from them), on 2 and 3 threads, and once the
+// team is larger than the weights it keeps an even split.
+TEST(Parallel, BalancedRangesVisitEveryItemOnceForUnevenShares) {
+  const int threads = threadCount();
+  for (int team : {2, 3}) {
+    setThreadCount(team);
+    detail::LoopBalance balance;
+    balance.threads = team;
+    balance.weight.fill(0.0);
+    if (team == 2) {
+      balance.weight[0] = 0.9;
+      balance.weight[1] = 0.1;
+    } else {
+      balance.weight[0] = 0.2 / 3.0;  // the floor share
+      balance.weight[1] = 0.5;
+      balance.weight[2] = 1.0 - 0.5 - 0.2 / 3.0;
+    }
+    for (std::size_t n : {std::size_t{5000}, std::size_t{12345}, std::size_t{100000}}) {
+      std::vector<int> visits(n, 0);
+      std::vector<int> by(n, -1);
+      detail::balancedRanges(balance, n, [&](int t, std::size_t lo, std::size_t hi) {
+        for (std::size_t i = lo; i < hi; ++i) {
+          ++visits[i];
+          by[i] = t;
+        }
+      });
+      EXPECT_EQ(std::count(visits.begin(), visits.end(), 1), static_cast<long>(n)) << team;
+      if (omp_get_max_threads() == team) {  // the first thread got about its share
+        const auto first = static_cast<double>(std::count(by.begin(), by.end(), 0));
+        EXPECT_NEAR(first / static_cast<double>(n), balance.weight[0], 0.05) << team << " " << n;
+      }
+    }
+  }
+  setThreadCount(threads);
+}
+
+// Every item is visited once by the loops as they run, and the blocked sums are the same on
+// 1 and 2 threads, bit for bit.
 TEST(Parallel, LoopsVisitEveryItemOnceAndSumTheSameOnAnyThreadCount) {
   const int threads = threadCount();
   std::vector<double> x(50000);
