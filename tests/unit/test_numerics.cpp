@@ -59,9 +59,9 @@ TEST(Parallel, LoopBalanceFollowsTheThreadsSpeeds) {
   EXPECT_EQ(bound[3], 9000u);
 }
 
-// Every item is visited once by balancedRanges for uneven shares (set by hand: the loops
-// below are too short for the split to learn from them), on 2 and 3 threads, and once the
-// team is larger than the weights it keeps an even split.
+// Every item is visited once by balancedRanges for uneven shares (set by hand: in a release
+// build the loops below are too short for the split to learn from them; in a sanitizer
+// build they may learn, after the run), on 2 and 3 threads.
 TEST(Parallel, BalancedRangesVisitEveryItemOnceForUnevenShares) {
   const int threads = threadCount();
   for (int team : {2, 3}) {
@@ -80,6 +80,8 @@ TEST(Parallel, BalancedRangesVisitEveryItemOnceForUnevenShares) {
     for (std::size_t n : {std::size_t{5000}, std::size_t{12345}, std::size_t{100000}}) {
       std::vector<int> visits(n, 0);
       std::vector<int> by(n, -1);
+      // The call may learn (in a slow build): compare with the share it ran with.
+      const double share = balance.weight[0];
       detail::balancedRanges(balance, n, [&](int t, std::size_t lo, std::size_t hi) {
         for (std::size_t i = lo; i < hi; ++i) {
           ++visits[i];
@@ -89,7 +91,7 @@ TEST(Parallel, BalancedRangesVisitEveryItemOnceForUnevenShares) {
       EXPECT_EQ(std::count(visits.begin(), visits.end(), 1), static_cast<long>(n)) << team;
       if (omp_get_max_threads() == team) {  // the first thread got about its share
         const auto first = static_cast<double>(std::count(by.begin(), by.end(), 0));
-        EXPECT_NEAR(first / static_cast<double>(n), balance.weight[0], 0.05) << team << " " << n;
+        EXPECT_NEAR(first / static_cast<double>(n), share, 0.05) << team << " " << n;
       }
     }
   }
