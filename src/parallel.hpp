@@ -77,28 +77,21 @@ void balancedRanges(LoopBalance& balance, std::size_t n, Body&& body,
     body(0, std::size_t{0}, n);
     return;
   }
-  if (team > LoopBalance::kMaxThreads) {  // more threads than weights: an even split
-#pragma omp parallel
-    {
-      const auto size = static_cast<std::size_t>(omp_get_num_threads());
-      const auto k = static_cast<std::size_t>(omp_get_thread_num());
-      body(omp_get_thread_num(), n * k / size, n * (k + 1) / size);
-    }
-    return;
-  }
+  // More threads than weights: an even split, as for a smaller team than asked.
+  const bool weighted = team <= LoopBalance::kMaxThreads;
   std::array<std::size_t, LoopBalance::kMaxThreads + 1> bound{};
   std::array<double, LoopBalance::kMaxThreads> seconds{};
-  const bool measured = n >= measured_from;
+  const bool measured = weighted && n >= measured_from;
   if (measured) {
     balance.split(n, team, bound);
-  } else {
+  } else if (weighted) {
     for (int t = 0; t <= team; ++t) bound[t] = n * static_cast<std::size_t>(t) / team;
   }
   bool whole_team = true;
 #pragma omp parallel num_threads(team)
   {
     const int t = omp_get_thread_num();
-    if (omp_get_num_threads() != team) {  // a smaller team than asked: even split
+    if (!weighted || omp_get_num_threads() != team) {  // even split over the actual team
       const auto size = static_cast<std::size_t>(omp_get_num_threads());
       const auto k = static_cast<std::size_t>(t);
 #pragma omp single nowait
