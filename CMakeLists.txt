@@ -63,6 +63,7 @@ add_library(greenmps_core
   src/neighbors.cpp
   src/ppe.cpp
   src/solver.cpp
+  src/two_level.cpp
   src/probes.cpp
   src/output.cpp
   src/run.cpp

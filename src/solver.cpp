@@ -63,7 +63,9 @@ MpsSolver<Dim>::MpsSolver(const CaseConfig& config)
       wall_surface_by_pnd_(config.method.wall_surface == "pnd"),
       clip_negative_pressure_(config.method.negative_pressure == "clip"),
       nl_(std::max(re_small_, re_large_), config.method.neighbor_skin * config.particles.spacing,
-          std::min(re_small_, re_large_)) {
+          std::min(re_small_, re_large_)),
+      two_level_(config.method.ppe_coarse_size * config.particles.spacing,
+                 config.method.ppe_coarse_reuse) {
   for (int d = 0; d < std::min(Dim, 2); ++d) gravity_[d] = config.physics.gravity[d];
   gravity_ramp_ = config.physics.gravity_ramp;
 }
@@ -87,19 +89,7 @@ void MpsSolver<Dim>::restore(Particles<Dim>& p, double time,
   if (list_origin.size() != p.size())
     throw std::invalid_argument("MpsSolver::restore: " + std::to_string(list_origin.size()) +
                                 " list positions for " + std::to_string(p.size()) + " particles");
-  if (coarse != nullptr) {
-    const bool kept = coarse->age > 0;
-    const std::string problem = coarseStateProblem(*coarse, Dim);
-    if (!problem.empty())
-      throw std::invalid_argument("MpsSolver::restore: a coarse operator with " + problem);
-    coarse_age_ = coarse->age;
-    if (kept) {
-      std::copy(coarse->lo.begin(), coarse->lo.end(), coarse_lo_.begin());
-      std::copy(coarse->dims.begin(), coarse->dims.end(), coarse_dims_.begin());
-      coarse_table_ = coarse->table;
-      coarse_.restoreOperator(coarse->outer, coarse->inner, coarse->values);
-    }
-  }
+  if (coarse != nullptr) two_level_.restore(*coarse);
   time_ = time;
   findMirrors(p);
   nl_.build(p, list_origin);
@@ -108,14 +98,7 @@ void MpsSolver<Dim>::restore(Particles<Dim>& p, double time,
 
 template <int Dim>
 CoarseOperatorState MpsSolver<Dim>::coarseState() const {
-  CoarseOperatorState s;
-  if (!coarse_.ready() || coarse_age_ <= 0) return s;
-  s.age = coarse_age_;
-  s.lo.assign(coarse_lo_.begin(), coarse_lo_.end());
-  s.dims.assign(coarse_dims_.begin(), coarse_dims_.end());
-  s.table = coarse_table_;
-  coarse_.saveOperator(s.outer, s.inner, s.values);
-  return s;
+  return two_level_.state();
 }
 
 template <int Dim>
@@ -172,16 +155,17 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     coef.compressibility = rho_ * method_.compressibility / (dt * dt);
     assemblePpeMatrix(p, nl_, unknown_of_, particle_of_, coef, matrix_);
     buildRhs(p);
-    if (method_.ppe_preconditioner == "two-level") buildCoarse(p);
+    if (method_.ppe_preconditioner == "two-level") two_level_.update(p, particle_of_, matrix_);
   }
   // 6. Solve (warm start from the previous pressure); P = 0 on the free surface.
   {
     PhaseTimer t(times_.solve);
     x_.resize(info.unknowns);
     parallelFor(info.unknowns, [&](std::size_t k) { x_[k] = p.pressure[particle_of_[k]]; });
-    const CgResult cg = solveCg(matrix_, rhs_, x_, method_.ppe_tolerance,
-                                method_.ppe_max_iterations, method_.ppe_preconditioner, cg_,
-                                method_.ppe_preconditioner == "two-level" ? &coarse_ : nullptr);
+    const CgResult cg =
+        solveCg(matrix_, rhs_, x_, method_.ppe_tolerance, method_.ppe_max_iterations,
+                method_.ppe_preconditioner, cg_,
+                method_.ppe_preconditioner == "two-level" ? &two_level_.coarse() : nullptr);
     info.ppe_iterations = cg.iterations;
     info.ppe_residual = cg.residual;
     info.ppe_converged = cg.converged;
@@ -305,131 +289,6 @@ void MpsSolver<Dim>::pressureGradient(const Particles<Dim>& p) {
     }
     grad_p[i] = c * g;
   });
-}
-
-template <int Dim>
-void MpsSolver<Dim>::buildCoarse(const Particles<Dim>& p) {
-  // Aggregates: square (cubic) cells of side ppe_coarse_size·l0, numbered in cell order (x,
-  // then y, then z), rows in increasing order inside each: the numbering depends only on the
-  // particle order. A_c = R A Rᵀ is formed and factorised every ppe_coarse_reuse steps; in
-  // between, the aggregates keep their cells (a row goes to the aggregate of the cell it is in
-  // now, none if that cell had no unknown then) and A_c its values.
-  const double h = method_.ppe_coarse_size * l0_;
-  const std::size_t n = particle_of_.size();
-  // Cell coordinates, clamped to ±2^30 cells (32-bit, 8 bytes a row in 2D) so that a particle
-  // thrown far away (or a NaN, which stops the run at the end of this step) cannot overflow
-  // the integer arithmetic, which is done in 64 bits.
-  constexpr double kFar = 1073741824.0;  // 2^30
-  std::array<std::int64_t, Dim> lo, hi;
-  lo.fill(std::numeric_limits<std::int64_t>::max());
-  hi.fill(std::numeric_limits<std::int64_t>::min());
-  auto& cells = coarse_cells_;  // reused: no allocation inside the step once sized
-  cells.resize(n * Dim);
-  for (std::size_t k = 0; k < n; ++k) {
-    const Vec<Dim>& x = p.position[particle_of_[k]];
-    for (int d = 0; d < Dim; ++d) {
-      const double f = std::floor(x[d] / h);
-      const auto c = static_cast<std::int32_t>(std::isnan(f) ? 0.0 : std::clamp(f, -kFar, kFar));
-      cells[k * Dim + d] = c;
-      lo[d] = std::min<std::int64_t>(lo[d], c);
-      hi[d] = std::max<std::int64_t>(hi[d], c);
-    }
-  }
-  auto& key = coarse_key_;
-  key.resize(n);
-  auto& count = coarse_count_;
-  auto& order = members_;
-  const bool reuse = coarse_.ready() && coarse_age_ > 0 && coarse_age_ < method_.ppe_coarse_reuse;
-  if (reuse) {
-    // Rows into the aggregates of the last setup, by the cell table kept from it.
-    const std::size_t aggregates = coarse_.aggregates();
-    const auto none = static_cast<std::int32_t>(aggregates);
-    aggregate_of_.resize(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      std::uint64_t c = 0;
-      bool inside = true;
-      for (int d = 0; d < Dim; ++d) {
-        const std::int64_t offset = cells[k * Dim + d] - coarse_lo_[d];
-        inside = inside && offset >= 0 && offset < coarse_dims_[d];
-        c = c * static_cast<std::uint64_t>(coarse_dims_[d]) + static_cast<std::uint64_t>(offset);
-      }
-      const std::int32_t g = inside ? coarse_table_[c] : -1;
-      aggregate_of_[k] = g >= 0 ? g : none;
-    }
-    count.assign(aggregates + 2, 0);
-    for (std::size_t k = 0; k < n; ++k) ++count[static_cast<std::size_t>(aggregate_of_[k]) + 1];
-    for (std::size_t g = 0; g + 1 < count.size(); ++g) count[g + 1] += count[g];
-    member_start_.assign(count.begin(), count.begin() + static_cast<long>(aggregates) + 1);
-    order.resize(count[aggregates]);  // the rows in no aggregate are left out
-    for (std::size_t k = 0; k < n; ++k) {
-      const auto g = static_cast<std::size_t>(aggregate_of_[k]);
-      if (g < aggregates) order[count[g]++] = static_cast<std::int32_t>(k);
-    }
-    coarse_.reassignSwapping(aggregate_of_, members_, member_start_);
-    ++coarse_age_;
-    return;
-  }
-  double span = n > 0 ? 1.0 : 0.0;
-  for (int d = 0; d < Dim && n > 0; ++d) span *= static_cast<double>(hi[d] - lo[d] + 1);
-  order.resize(n);
-  const bool dense = n > 0 && span <= 4.0 * static_cast<double>(n);
-  if (dense) {
-    // Counting sort over the grid of cells (stable: rows stay increasing within a cell).
-    for (std::size_t k = 0; k < n; ++k) {
-      std::uint64_t c = 0;
-      for (int d = 0; d < Dim; ++d)
-        c = c * static_cast<std::uint64_t>(hi[d] - lo[d] + 1) +
-            static_cast<std::uint64_t>(cells[k * Dim + d] - lo[d]);
-      key[k] = static_cast<std::uint32_t>(c);
-    }
-    count.assign(static_cast<std::size_t>(span) + 1, 0);
-    for (std::size_t k = 0; k < n; ++k) ++count[key[k] + 1];
-    for (std::size_t c = 0; c + 1 < count.size(); ++c) count[c + 1] += count[c];
-    for (std::size_t k = 0; k < n; ++k) order[count[key[k]]++] = static_cast<std::int32_t>(k);
-  } else {
-    // A sparse grid (a few particles far from the rest): sort by (cell, row).
-    for (std::size_t k = 0; k < n; ++k) order[k] = static_cast<std::int32_t>(k);
-    std::sort(order.begin(), order.end(), [&](std::int32_t a, std::int32_t b) {
-      const auto* ca = &cells[static_cast<std::size_t>(a) * Dim];
-      const auto* cb = &cells[static_cast<std::size_t>(b) * Dim];
-      for (int d = 0; d < Dim; ++d)
-        if (ca[d] != cb[d]) return ca[d] < cb[d];
-      return a < b;
-    });
-  }
-  auto sameCell = [&](std::int32_t a, std::int32_t b) {
-    return std::equal(&cells[static_cast<std::size_t>(a) * Dim],
-                      &cells[static_cast<std::size_t>(a) * Dim] + Dim,
-                      &cells[static_cast<std::size_t>(b) * Dim]);
-  };
-  // The rows of an aggregate are consecutive in `order`: each new cell starts one.
-  aggregate_of_.assign(n, -1);
-  member_start_.clear();
-  for (std::size_t m = 0; m < n; ++m) {
-    if (m == 0 || !sameCell(order[m], order[m - 1]))
-      member_start_.push_back(static_cast<std::uint32_t>(m));
-    aggregate_of_[static_cast<std::size_t>(order[m])] =
-        static_cast<std::int32_t>(member_start_.size() - 1);
-  }
-  member_start_.push_back(static_cast<std::uint32_t>(n));
-  // The cell table for the steps that reuse this operator (dense grids only: a sparse one,
-  // with a particle far from the rest, sets up again next step).
-  coarse_age_ = dense ? 1 : method_.ppe_coarse_reuse;
-  if (dense) {
-    for (int d = 0; d < Dim; ++d) {
-      coarse_lo_[d] = lo[d];
-      coarse_dims_[d] = hi[d] - lo[d] + 1;
-    }
-    coarse_table_.assign(static_cast<std::size_t>(span), -1);
-    for (std::size_t k = 0; k < n; ++k) coarse_table_[key[k]] = aggregate_of_[k];
-  } else {
-    // No table: one left from an earlier, dense setup would name aggregates this operator
-    // lacks (coarseState() saves it, and a checkpoint holding it would be refused).
-    coarse_lo_.fill(0);
-    coarse_dims_.fill(0);
-    coarse_table_.clear();
-  }
-  coarse_.setupSwapping(matrix_, aggregate_of_, members_, member_start_);
 }
 
 template <int Dim>

@@ -12,6 +12,7 @@
 #include "neighbors.hpp"
 #include "particles.hpp"
 #include "ppe.hpp"
+#include "two_level.hpp"
 
 namespace greenmps {
 
@@ -120,19 +121,7 @@ class MpsSolver {
   CsrMatrix matrix_;
   std::vector<double> rhs_, x_;
   CgWorkspace cg_;
-  CoarseCorrection coarse_;
-  std::vector<std::int32_t> aggregate_of_, members_;
-  std::vector<std::uint32_t> member_start_;
-  std::vector<std::int32_t> coarse_cells_;                // cell coordinates per unknown
-  std::vector<std::uint32_t> coarse_key_, coarse_count_;  // counting sort of the aggregates
-  // The aggregates' cells at the last setup of the coarse operator, for the steps that reuse
-  // it: coarse_table_[cell] is the aggregate of a cell (−1: none), on the grid of cells
-  // coarse_lo_ + [0, coarse_dims_) of side ppe_coarse_size l0; coarse_age_ steps since.
-  std::array<std::int64_t, Dim> coarse_lo_{};
-  std::array<std::int64_t, Dim> coarse_dims_{};
-  std::vector<std::int32_t> coarse_table_;
-  int coarse_age_ = 0;
-  void buildCoarse(const Particles<Dim>& p);
+  TwoLevelPreconditioner<Dim> two_level_;
   PhaseTimes times_;
 };
 
