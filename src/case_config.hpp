@@ -61,6 +61,11 @@ struct ProbeConfig {
 struct ParticlesConfig {
   double spacing = 0.0;  // l0 [m], required
   int wall_layers = 3;   // wall layer + dummy layers (paper: 3)
+  // Random displacement of every fluid particle at generation, uniform in ±jitter·l0 per
+  // coordinate (0: the lattice as it is), from a generator seeded with jitter_seed: one member
+  // of an ensemble, for the run-to-run spread of a chaotic flow (docs/case-format.md).
+  double jitter = 0.0;
+  int jitter_seed = 1;
 };
 
 struct TimeConfig {

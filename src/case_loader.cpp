@@ -189,12 +189,16 @@ void readCaseTable(const TableReader& top, CaseConfig& c) {
 
 void readParticles(const TableReader& top, ParticlesConfig& p, double implied_spacing) {
   const TableReader r = top.subTable("particles");
-  r.expectKeys({"spacing", "wall_layers"});
+  r.expectKeys({"spacing", "wall_layers", "jitter", "jitter_seed"});
   // green_water.resolution implies the spacing (readGreenWater refuses a contradicting one).
   p.spacing = implied_spacing > 0.0 && !r.has("spacing")
                   ? implied_spacing
                   : r.requiredNumber("spacing", in(0.0, 1.0, "(]"));
   p.wall_layers = r.integer("wall_layers", p.wall_layers, 1, 6);
+  // Up to 0.1 l0: a displaced particle stays well clear of its neighbours (and of a wall's
+  // first layer, l0 away), so the first step sees a disturbed lattice, not a collapse.
+  p.jitter = r.number("jitter", p.jitter, in(0.0, 0.1, "[]"));
+  p.jitter_seed = r.integer("jitter_seed", p.jitter_seed, 0, 2147483647);
 }
 
 void readTime(const TableReader& top, TimeConfig& t) {

@@ -335,7 +335,17 @@ Checkpoint readCheckpoint(const fs::path& dir) {
 void checkSameCase(const Checkpoint& checkpoint, const CaseConfig& config) {
   const std::string text = checkpointCaseText(config);
   if (text == checkpoint.case_text) return;
-  std::istringstream a(checkpoint.case_text), b(text);
+  // A checkpoint of an earlier version lacks the keys added since (whose defaults keep the
+  // earlier behaviour): read back with this version's defaults, it may be the same case.
+  // Explicit values stay as they were written, so a changed one is still refused.
+  std::string theirs = checkpoint.case_text;
+  try {
+    theirs = checkpointCaseText(loadCaseFromString(checkpoint.case_text, "checkpoint"));
+  } catch (const CaseError&) {
+    // A key this version does not know: the difference is reported against the stored text.
+  }
+  if (theirs == text) return;
+  std::istringstream a(theirs), b(text);
   std::string la, lb;
   int line = 0;
   while (true) {

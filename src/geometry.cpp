@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <random>
 #include <vector>
 
 namespace greenmps {
@@ -43,6 +45,20 @@ void addShapeBounds(const Shape& s, double pad, Box& box) {
 }
 
 }  // namespace
+
+void jitterFluid(Particles<2>& p, double amplitude, int seed) {
+  // std::mt19937_64's sequence is fixed by the standard, and the uniform variate is made
+  // from its raw output here (std::uniform_real_distribution is library-specific), so a
+  // seed gives the same particles with any compiler and standard library.
+  std::mt19937_64 random(static_cast<std::uint64_t>(seed));
+  auto uniform = [&random] {  // in [−1, 1)
+    return 2.0 * static_cast<double>(random() >> 11) * 0x1.0p-53 - 1.0;
+  };
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.kind[i] != Kind::fluid) continue;
+    for (int d = 0; d < 2; ++d) p.position[i][d] += amplitude * uniform();
+  }
+}
 
 bool shapeContains(const Shape& s, double x, double y, double l0, int layers) {
   if (s.kind == "box") return x > s.min[0] && x < s.max[0] && y > s.min[1] && y < s.max[1];
@@ -163,6 +179,8 @@ Particles<2> buildParticles(const CaseConfig& config) {
         }
       }
     }
+  if (config.particles.jitter > 0.0)
+    jitterFluid(p, config.particles.jitter * l0, config.particles.jitter_seed);
   for (std::size_t f = 0; f < config.fluids.size(); ++f)
     if (fluid_count[f] == 0)
       throw GeometryError(config.source_file + ":" + std::to_string(config.fluids[f].line) +

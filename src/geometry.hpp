@@ -22,8 +22,14 @@ class GeometryError : public std::runtime_error {
 /// Thin bodies wetted on both sides thus get wall particles on both faces. A node not
 /// solid and inside a fluid region becomes a fluid particle. Each wall particle gets the
 /// area vector of the lattice faces it exposes to non-solid nodes (4-neighbours), which
-/// the force probes integrate.
+/// the force probes integrate. With particles.jitter > 0 the fluid particles are then
+/// displaced (jitterFluid).
 Particles<2> buildParticles(const CaseConfig& config);
+
+/// Displaces every fluid particle by a vector uniform in [−amplitude, amplitude) per
+/// coordinate [m], drawn in particle order from std::mt19937_64 seeded with `seed`: the same
+/// seed gives the same particles on any platform, another seed another ensemble member.
+void jitterFluid(Particles<2>& p, double amplitude, int seed);
 
 /// True if point (x, y) is inside the shape (tank: inside its walls, up to max.y, within
 /// `layers` l0 of the interior).

@@ -162,6 +162,7 @@ CoarseOperatorState TwoLevelPreconditioner<Dim>::state() const {
 template <int Dim>
 void TwoLevelPreconditioner<Dim>::restore(const CoarseOperatorState& s) {
   const std::string problem = coarseStateProblem(s, Dim);
+  // Named after the caller users meet (MpsSolver::restore, from a checkpoint), as before.
   if (!problem.empty())
     throw std::invalid_argument("MpsSolver::restore: a coarse operator with " + problem);
   age_ = s.age;

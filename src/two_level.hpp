@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -15,8 +16,10 @@ namespace greenmps {
 /// Groups the PPE's unknowns into aggregates, the cells of side `cell_size` they lie in
 /// (numbered in cell order: x, then y, then z; rows in increasing order inside each), and
 /// keeps the CoarseCorrection over them. A_c = R A Rᵀ is formed and factorised every `reuse`
-/// steps; in between the aggregates keep their cells (a row goes to the aggregate of the cell
-/// it is in now, none if that cell had no unknown at the setup) and A_c its values. The
+/// steps (every step while the cells span a sparse grid, a few particles far from the rest:
+/// no cell table is kept then); in between the aggregates keep their cells (a row goes to the
+/// aggregate of the cell it is in now, none if that cell had no unknown at the setup) and A_c
+/// its values. The
 /// numbering depends only on the particle order, so the preconditioner, like every other
 /// part of the step, is independent of the thread count.
 template <int Dim>
@@ -24,8 +27,8 @@ class TwoLevelPreconditioner {
  public:
   TwoLevelPreconditioner(double cell_size, int reuse) : h_(cell_size), reuse_(reuse) {}
 
-  /// Aggregates the rows of `a` (row k is the unknown of particle particle_of[k]) and sets up
-  /// or reassigns the coarse operator.
+  /// Aggregates the rows (row k is the unknown of particle particle_of[k]) and either sets up
+  /// a new coarse operator from `a` or reassigns the kept one (which does not read `a`).
   void update(const Particles<Dim>& p, const std::vector<std::int32_t>& particle_of,
               const CsrMatrix& a);
   const CoarseCorrection& coarse() const { return coarse_; }

@@ -124,6 +124,7 @@ class Run:
         if self.resolution is not None:
             self.resolution = int(round(self.resolution))
         self.l0 = self.case.get("particles", {}).get("spacing")
+        self.jitter = self.case.get("particles", {}).get("jitter", 0.0)
         self.dt = self.case.get("time", {}).get("step")
         self.end = self.case.get("time", {}).get("end")
         if self.status == "completed":
@@ -399,6 +400,45 @@ def findings(best, refs, runs=()):
     return ["paper finding (SPEC §4)", "paper", "ours", "verdict"], rows
 
 
+def ensemble_key(run):
+    """What the members of one ensemble share: the whole case as run but the seed of the
+    initial displacements (and the case's name and description)."""
+    import copy
+    case = copy.deepcopy(run.case)
+    case.get("particles", {}).pop("jitter_seed", None)
+    case.pop("case", None)
+    return json.dumps(case, sort_keys=True, default=str)
+
+
+def ensembles(runs):
+    """(header, rows) or None: per group of complete runs that differ only in
+    particles.jitter_seed (particles.jitter > 0), the mean, sample standard deviation and
+    range of I_p, I_F on a0 and V_m: the run-to-run spread that one run's number carries."""
+    groups = {}
+    for r in runs:
+        if r.complete and r.jitter and r.jitter > 0:
+            groups.setdefault(ensemble_key(r), []).append(r)
+    if not groups:
+        return None
+    header = ["ensemble", "members", "h1/l0", "jitter [l0]", "quantity", "mean", "std",
+              "std / |mean| [%]", "min", "max"]
+    rows = []
+    for members in groups.values():
+        first = members[0]
+        names = ", ".join(m.name for m in members)
+        for label, attr in (("I_p [N s/m2]", "Ip"), ("I_F wall [N s/m]", "IF_wall"),
+                            ("V_m [m2]", "Vm")):
+            values = [getattr(m, attr) for m in members if getattr(m, attr) is not None]
+            if not values:
+                continue
+            mean, sd, lo, hi = rm.spread(values)
+            rel = 100.0 * sd / abs(mean) if sd is not None and mean != 0.0 else None
+            rows.append([f"{first.event} {first.label}: {names}", len(values), first.resolution,
+                         first.jitter, label, fmt(mean, 4), fmt(sd, 3), fmt(rel, 2), fmt(lo, 4),
+                         fmt(hi, 4)])
+    return header, rows
+
+
 def convergence(runs):
     """Runs of C4 without protection at several resolutions: Table 3 beside ours."""
     c4 = [r for r in runs if r.complete and r.event == "C4" and r.protection == "none"]
@@ -642,6 +682,11 @@ def main():
     findings_md = md_table(fh, frows)
     with open(os.path.join(out, "findings.md"), "w") as f:
         f.write(findings_md)
+    ens = ensembles(runs)
+    ens_md = ""
+    if ens is not None:
+        write_csv(os.path.join(out, "ensembles.csv"), ens[0], ens[1])
+        ens_md = md_table(ens[0], ens[1])
     conv = convergence(runs)
     conv_md = ""
     if conv is not None:
@@ -678,6 +723,13 @@ def main():
               "the paper; *direction reproduced* when the load goes the same way; runs below "
               f"h1/l0 = {CONVERGED_RESOLUTION} (where the paper's I_p converges) are marked "
               "under-resolved.", "", findings_md]
+    if ens_md:
+        lines += ["## Ensembles: the run-to-run spread", "",
+                  "Runs that differ only in `particles.jitter_seed` (their fluid particles "
+                  "displaced at the start by a random vector of at most `particles.jitter` l0 "
+                  "per coordinate): how far one run's number can move under a perturbation far "
+                  "below the resolution. A difference between two single runs smaller than "
+                  "this spread is not a difference.", "", ens_md]
     if conv_md:
         lines += ["## Convergence (paper Table 3)", "", conv_md]
     lines += ["## Figures", ""]

@@ -133,3 +133,14 @@ def reduction(ref, value):
 
 def magnitude(x, y):
     return math.hypot(x, y)
+
+
+def spread(values):
+    """(mean, sample standard deviation, min, max) of an ensemble's values; the deviation is
+    None for fewer than two members (one run says nothing about the run-to-run spread)."""
+    if not values:
+        raise ValueError("an empty ensemble")
+    n = len(values)
+    mean = sum(values) / n
+    sd = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1)) if n > 1 else None
+    return mean, sd, min(values), max(values)

@@ -130,6 +130,49 @@ class Verdicts(unittest.TestCase):
         self.assertEqual(doc["green_water"]["h0"], 0.3)  # the base is not modified
 
 
+class Ensembles(unittest.TestCase):
+    """The run-to-run spread of members that differ only in particles.jitter_seed."""
+
+    def test_spread_by_hand(self):
+        # 1, 2, 3, 6: mean 3, squared deviations 4 + 1 + 0 + 9 = 14, sample variance 14 / 3.
+        mean, sd, lo, hi = rm.spread([1.0, 2.0, 3.0, 6.0])
+        self.assertEqual(mean, 3.0)
+        self.assertAlmostEqual(sd, (14.0 / 3.0) ** 0.5, places=14)
+        self.assertEqual((lo, hi), (1.0, 6.0))
+        self.assertIsNone(rm.spread([5.0])[1])   # one run: no spread
+        with self.assertRaises(ValueError):
+            rm.spread([])
+
+    class FakeRun:
+        def __init__(self, name, seed, jitter=1e-6, tolerance=1e-8, ip=700.0, complete=True):
+            self.name, self.complete, self.jitter = name, complete, jitter
+            self.case = {"case": {"name": name}, "particles": {"jitter": jitter,
+                                                               "jitter_seed": seed},
+                         "method": {"ppe_tolerance": tolerance}}
+            self.event, self.label, self.resolution = "C4", "no protection", 32
+            self.Ip, self.IF_wall, self.Vm = ip, 36.0, None
+
+    def test_groups_only_the_seed(self):
+        runs = [self.FakeRun("s1", 1, ip=690.0), self.FakeRun("s2", 2, ip=700.0),
+                self.FakeRun("s3", 3, ip=710.0),
+                self.FakeRun("tight", 1, tolerance=1e-10, ip=900.0),   # another case
+                self.FakeRun("plain", 1, jitter=0.0, ip=100.0),         # not an ensemble member
+                self.FakeRun("failed", 4, ip=0.0, complete=False)]
+        header, rows = report.ensembles(runs)
+        by = {(r[0], r[4]): r for r in rows}
+        ip = by[("C4 no protection: s1, s2, s3", "I_p [N s/m2]")]
+        self.assertEqual(ip[1], 3)
+        self.assertEqual(ip[5], "700")        # mean of 690, 700, 710
+        self.assertEqual(ip[6], "10")         # sample standard deviation
+        self.assertEqual(ip[7], "1.4")        # 10 / 700, in %
+        tight = by[("C4 no protection: tight", "I_p [N s/m2]")]
+        self.assertEqual(tight[1], 1)
+        self.assertEqual(tight[6], "–")       # one member: no spread
+        self.assertNotIn(("C4 no protection: s1, s2, s3", "V_m [m2]"), by)  # no values
+        self.assertFalse(any("plain" in r[0] or "failed" in r[0] for r in rows))
+        self.assertIsNone(report.ensembles([self.FakeRun("plain", 1, jitter=0.0)]))
+
+
 class ReferenceChoice(unittest.TestCase):
     """Which unprotected run a member is compared with (report.References)."""
 

@@ -291,6 +291,7 @@ TEST(CaseLoader, MinimalCaseFillsDefaults) {
   const CaseConfig c = loadCaseFromString(kMinimal, "min.toml");
   EXPECT_EQ(c.description, "");
   EXPECT_EQ(c.particles.wall_layers, 3);
+  EXPECT_EQ(c.particles.jitter, 0.0);  // the lattice as generated: no ensemble perturbation
   EXPECT_EQ(c.time.output_interval, 1e-3);
   EXPECT_EQ(c.time.snapshot_interval, 0.05);
   EXPECT_EQ(c.time.courant_max, 0.2);
@@ -463,6 +464,16 @@ TEST(CaseLoader, ParticlesWallLayersAreCheckedAsIntegers) {
                "case.toml:5: particles.wall_layers = 7 must be <= 6");
   EXPECT_STREQ(loadError(head + "wall_layers = 3.0\n").what(),
                "case.toml:5: particles.wall_layers must be an integer, got float");
+}
+
+TEST(CaseLoader, ParticlesJitterIsBoundedAndItsSeedAnInteger) {
+  const std::string head = "[case]\nname = \"t\"\n[particles]\nspacing = 0.01\n";
+  EXPECT_STREQ(loadError(head + "jitter = 0.2\n").what(),
+               "case.toml:5: particles.jitter = 0.2 must be <= 0.1");
+  EXPECT_STREQ(loadError(head + "jitter = -0.01\n").what(),
+               "case.toml:5: particles.jitter = -0.01 must be >= 0");
+  EXPECT_STREQ(loadError(head + "jitter_seed = 1.5\n").what(),
+               "case.toml:5: particles.jitter_seed must be an integer, got float");
 }
 
 TEST(CaseLoader, BadChoiceListsTheValidNames) {
@@ -709,6 +720,8 @@ void expectEqualCases(const CaseConfig& a, const CaseConfig& b) {
   EXPECT_EQ(a.description, b.description);
   EXPECT_EQ(a.particles.spacing, b.particles.spacing);
   EXPECT_EQ(a.particles.wall_layers, b.particles.wall_layers);
+  EXPECT_EQ(a.particles.jitter, b.particles.jitter);
+  EXPECT_EQ(a.particles.jitter_seed, b.particles.jitter_seed);
   EXPECT_EQ(a.time.step, b.time.step);
   EXPECT_EQ(a.time.end, b.time.end);
   EXPECT_EQ(a.time.output_interval, b.time.output_interval);
@@ -788,6 +801,8 @@ TEST(CaseLoader, CaseToTomlRoundTripsExactly) {
   CaseConfig c = loadCaseFromString(kRich, "rich.toml");
   // Doubles with no short decimal form, and text that needs escaping.
   c.time.step = 1.0 / 3.0 * 1e-4;
+  c.particles.jitter = 0.1 / 3.0;
+  c.particles.jitter_seed = 2147483647;
   c.physics.gravity = {0.1 + 0.2, -9.81 * 1.0000001};
   c.physics.density = 1001.0;
   c.fluids[1].velocity = {-0.0, 5e-324};

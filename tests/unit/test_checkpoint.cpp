@@ -235,6 +235,31 @@ TEST(Checkpoint, RefusesAnotherCaseNamingTheLine) {
   fs::remove_all(dir);
 }
 
+TEST(Checkpoint, ResumesTheCaseOfAnEarlierVersionWithoutTheKeysAddedSince) {
+  // An earlier version wrote no particles.jitter / jitter_seed (added with their defaults,
+  // which keep its behaviour): the same case, so the resume goes on. A value that differs
+  // from the default is still refused, naming the line.
+  const fs::path dir = freshDir("olderversion");
+  CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.02);
+  const Particles<2> built = buildParticles(c);
+  writeCheckpoint(dir, c, sampleState(), built, built.position);
+  Checkpoint k = readCheckpoint(dir);
+  for (const std::string line : {"jitter = 0.0\n", "jitter_seed = 1\n"}) {
+    const auto at = k.case_text.find(line);
+    ASSERT_NE(at, std::string::npos) << k.case_text;
+    k.case_text.erase(at, line.size());
+  }
+  EXPECT_NO_THROW(checkSameCase(k, c));
+  c.particles.jitter = 0.05;
+  try {
+    checkSameCase(k, c);
+    FAIL() << "expected CheckpointError";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("\"jitter = 0.05\""), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
 TEST(ResourceEstimate, IsCloseToTheParticlesBuilt) {
   for (const double l0 : {0.01, 0.004}) {
     const CaseConfig c = test::tankCase(0.5, 0.2, 0.3, l0);

@@ -36,6 +36,46 @@ TEST(Geometry, NoOverlappingParticles) {
   EXPECT_EQ(nl.entries(), 0u);  // nothing closer than l0
 }
 
+TEST(Geometry, JitterMovesOnlyFluidWithinItsAmplitudeAndFollowsTheSeed) {
+  // The ensemble option: every fluid particle displaced by less than jitter·l0 per
+  // coordinate (exact bound of the uniform draw), walls and dummies untouched, the same
+  // particles for the same seed and others for another seed.
+  auto c = test::tankCase(0.1, 0.04, 0.06, 0.005);
+  const Particles<2> lattice = buildParticles(c);
+  c.particles.jitter = 0.05;
+  c.particles.jitter_seed = 7;
+  const Particles<2> a = buildParticles(c);
+  const Particles<2> b = buildParticles(c);
+  c.particles.jitter_seed = 8;
+  const Particles<2> other = buildParticles(c);
+  ASSERT_EQ(a.size(), lattice.size());
+  const double bound = 0.05 * 0.005;
+  double largest = 0.0, mean_x = 0.0;
+  std::size_t moved = 0, differs = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const Vec<2> d = a.position[i] - lattice.position[i];
+    EXPECT_EQ(a.position[i], b.position[i]);  // same seed: bit for bit
+    if (lattice.kind[i] != Kind::fluid) {
+      EXPECT_EQ(d.norm(), 0.0);
+      continue;
+    }
+    EXPECT_LT(std::abs(d[0]), bound);
+    EXPECT_LE(std::abs(d[1]), bound);
+    largest = std::max(largest, d.cwiseAbs().maxCoeff());
+    mean_x += d[0];
+    moved += d.norm() > 0.0;
+    differs += other.position[i] != a.position[i];
+  }
+  const std::size_t fluid = lattice.count(Kind::fluid);
+  EXPECT_EQ(moved, fluid);
+  EXPECT_EQ(differs, fluid);
+  // 160 uniform draws in [−b, b): the largest is above 0.9 b unless all 320 coordinates
+  // fall inside ±0.9 b (probability 0.9^320 ≈ 2e−15); the mean is within 4 standard
+  // deviations (b / √3 / √160) of zero.
+  EXPECT_GT(largest, 0.9 * bound);
+  EXPECT_LT(std::abs(mean_x / static_cast<double>(fluid)), 4.0 * bound / std::sqrt(3.0 * 160.0));
+}
+
 TEST(Geometry, WallFaceAreasSumToWettedLengths) {
   // Face areas point from the body into the interior; summed over the tank they give the
   // interior perimeter: left wall +x·H_top, right wall −x·H_top, floor +y·W.
