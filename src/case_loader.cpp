@@ -195,9 +195,10 @@ void readParticles(const TableReader& top, ParticlesConfig& p, double implied_sp
                   ? implied_spacing
                   : r.requiredNumber("spacing", in(0.0, 1.0, "(]"));
   p.wall_layers = r.integer("wall_layers", p.wall_layers, 1, 6);
-  // Up to 0.1 l0: a displaced particle stays well clear of its neighbours (and of a wall's
-  // first layer, l0 away), so the first step sees a disturbed lattice, not a collapse.
-  p.jitter = r.number("jitter", p.jitter, in(0.0, 0.1, "[]"));
+  // Up to 0.075 l0: two fluid neighbours l0 apart stay at least 0.85 l0 apart (the default
+  // collision distance), a fluid particle at least 0.925 l0 from a wall's first layer, so
+  // the first step sees a disturbed lattice, not collisions.
+  p.jitter = r.number("jitter", p.jitter, in(0.0, 0.075, "[]"));
   p.jitter_seed = r.integer("jitter_seed", p.jitter_seed, 0, 2147483647);
 }
 

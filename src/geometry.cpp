@@ -47,16 +47,18 @@ void addShapeBounds(const Shape& s, double pad, Box& box) {
 }  // namespace
 
 void jitterFluid(Particles<2>& p, double amplitude, int seed) {
-  // std::mt19937_64's sequence is fixed by the standard, and the uniform variate is made
-  // from its raw output here (std::uniform_real_distribution is library-specific), so a
-  // seed gives the same particles with any compiler and standard library.
+  // std::mt19937_64's sequence is fixed by the standard, the uniform variate is made from
+  // its raw output here (std::uniform_real_distribution is library-specific) with exact
+  // operations, and the displacement is added with one correctly rounded std::fma (a
+  // compiler free to contract a * b + c would round differently on CPUs with and without
+  // FMA): a seed gives the same particles with any compiler, library and CPU.
   std::mt19937_64 random(static_cast<std::uint64_t>(seed));
   auto uniform = [&random] {  // in [−1, 1)
     return 2.0 * static_cast<double>(random() >> 11) * 0x1.0p-53 - 1.0;
   };
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.kind[i] != Kind::fluid) continue;
-    for (int d = 0; d < 2; ++d) p.position[i][d] += amplitude * uniform();
+    for (int d = 0; d < 2; ++d) p.position[i][d] = std::fma(amplitude, uniform(), p.position[i][d]);
   }
 }
 

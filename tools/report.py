@@ -199,7 +199,8 @@ def apply_overrides(doc, overrides):
 
 
 def collect(dirs):
-    """(runs, study manifests): every member of each study folder, and each run folder."""
+    """(runs, study manifests): every member of each study folder, and each run folder; a
+    folder reached twice (given twice, or as a run and as a study member) counts once."""
     runs, studies = [], []
     for d in dirs:
         manifest = os.path.join(d, "study.json")
@@ -219,7 +220,13 @@ def collect(dirs):
             runs.append(Run(d))
         else:
             fail(f"{d}: neither a run folder (provenance.json) nor a study folder (study.json)")
-    return runs, studies
+    seen, unique = set(), []
+    for r in runs:
+        key = os.path.realpath(r.folder)
+        if key not in seen:
+            seen.add(key)
+            unique.append(r)
+    return unique, studies
 
 
 def primary_runs(runs):
@@ -410,32 +417,79 @@ def ensemble_key(run):
     return json.dumps(case, sort_keys=True, default=str)
 
 
+def flat(doc, prefix=""):
+    """{dotted.key: value} of a nested TOML document; arrays of tables ([[fluid]], [[probe]])
+    by index, other arrays as values."""
+    out = {}
+    for k, v in doc.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(flat(v, key + "."))
+        elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
+            for i, x in enumerate(v):
+                out.update(flat(x, f"{key}.{i}."))
+        else:
+            out[key] = v
+    return out
+
+
+def case_differences(a, b):
+    """The dotted keys whose values differ between two cases as run, with b's values, as
+    "key = value" text (the case's own name and description left out)."""
+    fa = {k: v for k, v in flat(a.case).items() if not k.startswith("case.")}
+    fb = {k: v for k, v in flat(b.case).items() if not k.startswith("case.")}
+    keys = sorted(k for k in set(fa) | set(fb) if fa.get(k) != fb.get(k))
+    return ", ".join(f"{k} = {fb.get(k, '(absent)')}" for k in keys)
+
+
+QUANTITIES = (("I_p [N s/m2]", "Ip"), ("I_F wall [N s/m]", "IF_wall"), ("V_m [m2]", "Vm"))
+
+
 def ensembles(runs):
     """(header, rows) or None: per group of complete runs that differ only in
     particles.jitter_seed (particles.jitter > 0), the mean, sample standard deviation and
-    range of I_p, I_F on a0 and V_m: the run-to-run spread that one run's number carries."""
+    range of I_p, I_F on a0 and V_m: the run-to-run spread that one run's number carries.
+    Each group is followed by the other complete runs of the same event, protection and
+    resolution (e.g. another PPE tolerance), with what differs in their case and how many
+    standard deviations each lies from the group's mean. A seed met twice (the same folder
+    given twice) counts once. Cases written by two greenmps versions that differ in the keys
+    they write form separate groups (the case-as-run text is compared as it is)."""
     groups = {}
     for r in runs:
         if r.complete and r.jitter and r.jitter > 0:
-            groups.setdefault(ensemble_key(r), []).append(r)
+            members = groups.setdefault(ensemble_key(r), [])
+            seed = r.case.get("particles", {}).get("jitter_seed")
+            if all(m.case.get("particles", {}).get("jitter_seed") != seed for m in members):
+                members.append(r)
     if not groups:
         return None
-    header = ["ensemble", "members", "h1/l0", "jitter [l0]", "quantity", "mean", "std",
-              "std / |mean| [%]", "min", "max"]
+    grouped = {id(m) for members in groups.values() for m in members}
+    header = ["ensemble or run", "members", "h1/l0", "jitter [l0]", "quantity", "mean or value",
+              "std", "std / |mean| [%]", "min", "max", "from the mean [std]"]
     rows = []
     for members in groups.values():
         first = members[0]
-        names = ", ".join(m.name for m in members)
-        for label, attr in (("I_p [N s/m2]", "Ip"), ("I_F wall [N s/m]", "IF_wall"),
-                            ("V_m [m2]", "Vm")):
-            values = [getattr(m, attr) for m in members if getattr(m, attr) is not None]
-            if not values:
+        others = [r for r in runs if r.complete and id(r) not in grouped and
+                  (r.config, r.resolution) == (first.config, first.resolution)]
+        for label, attr in QUANTITIES:
+            with_value = [m for m in members if getattr(m, attr) is not None]
+            if not with_value:
                 continue
+            values = [getattr(m, attr) for m in with_value]
             mean, sd, lo, hi = rm.spread(values)
             rel = 100.0 * sd / abs(mean) if sd is not None and mean != 0.0 else None
+            names = ", ".join(m.name for m in with_value)
             rows.append([f"{first.event} {first.label}: {names}", len(values), first.resolution,
                          first.jitter, label, fmt(mean, 4), fmt(sd, 3), fmt(rel, 2), fmt(lo, 4),
-                         fmt(hi, 4)])
+                         fmt(hi, 4), ""])
+            for r in others:
+                v = getattr(r, attr)
+                if v is None:
+                    continue
+                z = (v - mean) / sd if sd else None
+                rows.append([f"{r.name} ({case_differences(first, r) or 'same case'})", "",
+                             r.resolution, r.jitter, label, fmt(v, 4), "", "", "", "",
+                             fmt(z, 2)])
     return header, rows
 
 
@@ -728,8 +782,11 @@ def main():
                   "Runs that differ only in `particles.jitter_seed` (their fluid particles "
                   "displaced at the start by a random vector of at most `particles.jitter` l0 "
                   "per coordinate): how far one run's number can move under a perturbation far "
-                  "below the resolution. A difference between two single runs smaller than "
-                  "this spread is not a difference.", "", ens_md]
+                  "below the resolution. Below each ensemble, the other runs of the same "
+                  "configuration and resolution, with what differs in their case and their "
+                  "distance from the ensemble's mean in standard deviations. A difference "
+                  "between two single runs smaller than this spread is not a difference.", "",
+                  ens_md]
     if conv_md:
         lines += ["## Convergence (paper Table 3)", "", conv_md]
     lines += ["## Figures", ""]

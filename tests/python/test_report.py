@@ -150,13 +150,15 @@ class Ensembles(unittest.TestCase):
                                                                "jitter_seed": seed},
                          "method": {"ppe_tolerance": tolerance}}
             self.event, self.label, self.resolution = "C4", "no protection", 32
+            self.config = ("C4", "none", "", None)
             self.Ip, self.IF_wall, self.Vm = ip, 36.0, None
 
     def test_groups_only_the_seed(self):
         runs = [self.FakeRun("s1", 1, ip=690.0), self.FakeRun("s2", 2, ip=700.0),
                 self.FakeRun("s3", 3, ip=710.0),
-                self.FakeRun("tight", 1, tolerance=1e-10, ip=900.0),   # another case
-                self.FakeRun("plain", 1, jitter=0.0, ip=100.0),         # not an ensemble member
+                self.FakeRun("again", 3, ip=710.0),                     # seed 3 met twice
+                self.FakeRun("tight", 1, jitter=0.0, tolerance=1e-10, ip=720.0),
+                self.FakeRun("plain", 1, jitter=0.0, ip=100.0),
                 self.FakeRun("failed", 4, ip=0.0, complete=False)]
         header, rows = report.ensembles(runs)
         by = {(r[0], r[4]): r for r in rows}
@@ -165,12 +167,22 @@ class Ensembles(unittest.TestCase):
         self.assertEqual(ip[5], "700")        # mean of 690, 700, 710
         self.assertEqual(ip[6], "10")         # sample standard deviation
         self.assertEqual(ip[7], "1.4")        # 10 / 700, in %
-        tight = by[("C4 no protection: tight", "I_p [N s/m2]")]
-        self.assertEqual(tight[1], 1)
-        self.assertEqual(tight[6], "–")       # one member: no spread
+        # The other runs of the same configuration, with what differs and their distance
+        # from the mean in standard deviations: (720 − 700) / 10 = 2, (100 − 700) / 10 = −60.
+        tight = by[("tight (method.ppe_tolerance = 1e-10, particles.jitter = 0.0)",
+                    "I_p [N s/m2]")]
+        self.assertEqual(tight[5], "720")
+        self.assertEqual(tight[10], "2")
+        plain = [r for r in rows if r[0].startswith("plain") and r[4] == "I_p [N s/m2]"]
+        self.assertEqual(plain[0][10], "-60")
         self.assertNotIn(("C4 no protection: s1, s2, s3", "V_m [m2]"), by)  # no values
-        self.assertFalse(any("plain" in r[0] or "failed" in r[0] for r in rows))
+        self.assertFalse(any("failed" in r[0] for r in rows))
         self.assertIsNone(report.ensembles([self.FakeRun("plain", 1, jitter=0.0)]))
+
+    def test_flat_keys(self):
+        doc = {"a": {"b": 1, "c": [1, 2]}, "probe": [{"name": "p"}, {"name": "q"}]}
+        self.assertEqual(report.flat(doc), {"a.b": 1, "a.c": [1, 2], "probe.0.name": "p",
+                                            "probe.1.name": "q"})
 
 
 class ReferenceChoice(unittest.TestCase):

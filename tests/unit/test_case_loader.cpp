@@ -469,7 +469,7 @@ TEST(CaseLoader, ParticlesWallLayersAreCheckedAsIntegers) {
 TEST(CaseLoader, ParticlesJitterIsBoundedAndItsSeedAnInteger) {
   const std::string head = "[case]\nname = \"t\"\n[particles]\nspacing = 0.01\n";
   EXPECT_STREQ(loadError(head + "jitter = 0.2\n").what(),
-               "case.toml:5: particles.jitter = 0.2 must be <= 0.1");
+               "case.toml:5: particles.jitter = 0.2 must be <= 0.075");
   EXPECT_STREQ(loadError(head + "jitter = -0.01\n").what(),
                "case.toml:5: particles.jitter = -0.01 must be >= 0");
   EXPECT_STREQ(loadError(head + "jitter_seed = 1.5\n").what(),

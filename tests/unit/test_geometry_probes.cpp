@@ -74,6 +74,16 @@ TEST(Geometry, JitterMovesOnlyFluidWithinItsAmplitudeAndFollowsTheSeed) {
   // deviations (b / √3 / √160) of zero.
   EXPECT_GT(largest, 0.9 * bound);
   EXPECT_LT(std::abs(mean_x / static_cast<double>(fluid)), 4.0 * bound / std::sqrt(3.0 * 160.0));
+  // What a seed means, pinned: the first fluid particle moves by the amplitude times the
+  // first two variates 2 (x >> 11) 2⁻⁵³ − 1 of MT19937-64 seeded with 7, computed with an
+  // independent implementation of Matsumoto & Nishimura's generator (checked against the
+  // C++ standard's 10 000th output for the default seed, 9981545732273789042):
+  // x = 13915952638675311015, 17511516338625233250 → 0.508770608305716, 0.8986024057852884.
+  std::size_t first = 0;
+  while (lattice.kind[first] != Kind::fluid) ++first;
+  const Vec<2> d0 = a.position[first] - lattice.position[first];
+  EXPECT_NEAR(d0[0], bound * 0.508770608305716, 1e-16);  // positions ~0.1 m: ulp 1.4e-17
+  EXPECT_NEAR(d0[1], bound * 0.8986024057852884, 1e-16);
 }
 
 TEST(Geometry, WallFaceAreasSumToWettedLengths) {
