@@ -407,16 +407,6 @@ def findings(best, refs, runs=()):
     return ["paper finding (SPEC §4)", "paper", "ours", "verdict"], rows
 
 
-def ensemble_key(run):
-    """What the members of one ensemble share: the whole case as run but the seed of the
-    initial displacements (and the case's name and description)."""
-    import copy
-    case = copy.deepcopy(run.case)
-    case.get("particles", {}).pop("jitter_seed", None)
-    case.pop("case", None)
-    return json.dumps(case, sort_keys=True, default=str)
-
-
 def flat(doc, prefix=""):
     """{dotted.key: value} of a nested TOML document; arrays of tables ([[fluid]], [[probe]])
     by index, other arrays as values."""
@@ -433,11 +423,23 @@ def flat(doc, prefix=""):
     return out
 
 
+def case_keys(run):
+    """The run's case as run, flattened, without the case's own name and description."""
+    return {k: v for k, v in flat(run.case).items() if not k.startswith("case.")}
+
+
+def ensemble_key(run):
+    """What the members of one ensemble share: the whole case as run but the seed of the
+    initial displacements (and the case's name and description)."""
+    keys = case_keys(run)
+    keys.pop("particles.jitter_seed", None)
+    return json.dumps(keys, sort_keys=True, default=str)
+
+
 def case_differences(a, b):
     """The dotted keys whose values differ between two cases as run, with b's values, as
     "key = value" text (the case's own name and description left out)."""
-    fa = {k: v for k, v in flat(a.case).items() if not k.startswith("case.")}
-    fb = {k: v for k, v in flat(b.case).items() if not k.startswith("case.")}
+    fa, fb = case_keys(a), case_keys(b)
     keys = sorted(k for k in set(fa) | set(fb) if fa.get(k) != fb.get(k))
     return ", ".join(f"{k} = {fb.get(k, '(absent)')}" for k in keys)
 
@@ -456,7 +458,7 @@ def ensembles(runs):
     they write form separate groups (the case-as-run text is compared as it is)."""
     groups = {}
     for r in runs:
-        if r.complete and r.jitter and r.jitter > 0:
+        if r.complete and r.jitter > 0:
             members = groups.setdefault(ensemble_key(r), [])
             seed = r.case.get("particles", {}).get("jitter_seed")
             if all(m.case.get("particles", {}).get("jitter_seed") != seed for m in members):
