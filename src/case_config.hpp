@@ -121,6 +121,9 @@ struct MethodConfig {
   double collision_distance = 0.85;     // [l0]
   double collision_restitution = 0.2;
   double ppe_tolerance = 1.0e-8;  // relative residual ‖r‖/‖b‖
+  // CG's initial guess: "extrapolated" 2Pⁿ − Pⁿ⁻¹ where both were solved, else Pⁿ;
+  // "previous" Pⁿ. Changes the iteration count, not the tolerance (docs/algorithm.md step 6).
+  std::string ppe_initial_guess = "extrapolated";
   int ppe_max_iterations = 2000;
   int ppe_max_failures = 20;  // stop after this many consecutive unconverged PPEs; 0 = never
   std::string ppe_preconditioner = "two-level";  // "two-level" | "jacobi" | "none"

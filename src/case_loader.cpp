@@ -233,19 +233,14 @@ void readPhysics(const TableReader& top, PhysicsConfig& p) {
 
 void readMethod(const TableReader& top, MethodConfig& m) {
   const TableReader r = top.subTable("method");
-  r.expectKeys({"re_small",           "re_large",
-                "pressure_gradient",  "source_pnd",
-                "source_velocity",    "compressibility",
-                "disturbance_speed",  "surface_beta",
-                "surface_delta",      "wall_surface",
-                "surface_hysteresis", "negative_pressure",
-                "dummy_in_gradient",  "collision",
-                "collision_distance", "collision_restitution",
-                "ppe_tolerance",      "ppe_max_iterations",
-                "ppe_max_failures",   "ppe_preconditioner",
-                "ppe_coarse_size",    "ppe_coarse_reuse",
-                "neighbor_skin",      "particle_order",
-                "shifting",           "shifting_coefficient"});
+  r.expectKeys(
+      {"re_small",           "re_large",          "pressure_gradient",   "source_pnd",
+       "source_velocity",    "compressibility",   "disturbance_speed",   "surface_beta",
+       "surface_delta",      "wall_surface",      "surface_hysteresis",  "negative_pressure",
+       "dummy_in_gradient",  "collision",         "collision_distance",  "collision_restitution",
+       "ppe_tolerance",      "ppe_initial_guess", "ppe_max_iterations",  "ppe_max_failures",
+       "ppe_preconditioner", "ppe_coarse_size",   "ppe_coarse_reuse",    "neighbor_skin",
+       "particle_order",     "shifting",          "shifting_coefficient"});
   m.re_small = r.number("re_small", m.re_small, in(1.5, 5.0, "[]"));
   Range re_large_range = in(m.re_small, 6.0, "[]");
   re_large_range.lo_name = "method.re_small";
@@ -278,6 +273,8 @@ void readMethod(const TableReader& top, MethodConfig& m) {
   m.collision_restitution =
       r.number("collision_restitution", m.collision_restitution, in(0.0, 1.0, "[]"));
   m.ppe_tolerance = r.number("ppe_tolerance", m.ppe_tolerance, in(0.0, 1e-2, "(]"));
+  m.ppe_initial_guess =
+      r.choice("ppe_initial_guess", m.ppe_initial_guess, {"extrapolated", "previous"});
   m.ppe_max_iterations =
       r.integer("ppe_max_iterations", m.ppe_max_iterations, 1, std::numeric_limits<int>::max());
   m.ppe_max_failures =

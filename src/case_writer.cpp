@@ -95,6 +95,7 @@ void writeMethod(std::ostream& os, const MethodConfig& m) {
      << "collision_distance = " << num(m.collision_distance) << "\n"
      << "collision_restitution = " << num(m.collision_restitution) << "\n"
      << "ppe_tolerance = " << num(m.ppe_tolerance) << "\n"
+     << "ppe_initial_guess = " << str(m.ppe_initial_guess) << "\n"
      << "ppe_max_iterations = " << m.ppe_max_iterations << "\n"
      << "ppe_max_failures = " << m.ppe_max_failures << "\n"
      << "ppe_preconditioner = " << str(m.ppe_preconditioner) << "\n"

@@ -26,8 +26,11 @@ namespace fs = std::filesystem;
 static_assert(std::endian::native == std::endian::little, "checkpoints assume little-endian");
 
 constexpr char kMagic[8] = {'G', 'M', 'P', 'S', 'C', 'K', 'P', 'T'};
-// 2: the neighbour lists' build positions; 3: the kept coarse operator.
-constexpr std::uint32_t kVersion = 3;
+// 2: the neighbour lists' build positions; 3: the kept coarse operator; 4: the pressure of
+// the step before (CG's extrapolated guess). Version 3 is still read: its runs resume with
+// that pressure taken as the current one, so their first step's guess is the plain one.
+constexpr std::uint32_t kVersion = 4;
+constexpr std::uint32_t kOldestReadable = 3;
 constexpr std::uint32_t kDim = 2;
 constexpr std::size_t kHeaderBytes =
     sizeof kMagic + 2 * sizeof(std::uint32_t) + sizeof(std::uint64_t);
@@ -187,9 +190,10 @@ Checkpoint decode(const std::string& bytes, const fs::path& file) {
   const auto version = header.get<std::uint32_t>();
   const auto dim = header.get<std::uint32_t>();
   const auto size = header.get<std::uint64_t>();
-  if (version != kVersion)
+  if (version < kOldestReadable || version > kVersion)
     throw CheckpointError(where + "checkpoint version " + std::to_string(version) +
-                          ", this build reads version " + std::to_string(kVersion) +
+                          ", this build reads versions " + std::to_string(kOldestReadable) +
+                          " to " + std::to_string(kVersion) +
                           " (written by another greenmps build: finish the run with that "
                           "build, or run it again from the start without --resume)");
   if (dim != kDim) throw CheckpointError(where + "a " + std::to_string(dim) + "D checkpoint");
@@ -214,6 +218,15 @@ Checkpoint decode(const std::string& bytes, const fs::path& file) {
   c.particles.ghost = r.get<std::uint64_t>();
   c.particles.forEachField([&](const char* name, auto& field) {
     using T = typename std::decay_t<decltype(field)>::value_type;
+    if constexpr (std::is_same_v<T, float>) {
+      if (version < 4 && std::strcmp(name, "pressure_previous") == 0) {
+        // Not in version 3 (its last field): no trend yet, the guess starts from P.
+        field.resize(c.particles.pressure.size());
+        for (std::size_t k = 0; k < field.size(); ++k)
+          field[k] = static_cast<float>(c.particles.pressure[k]);
+        return;
+      }
+    }
     const std::string stored = r.getString();
     const auto element = r.get<std::uint64_t>();
     const auto count = r.get<std::uint64_t>();

@@ -20,7 +20,10 @@ struct Particles {
   std::vector<Vec<Dim>> position;  // [m]
   std::vector<Vec<Dim>> velocity;  // [m/s]
   std::vector<double> pressure;    // [Pa]
-  std::vector<double> pnd;         // particle number density (small radius) of the last step
+  // [Pa] the pressure of the step before, for CG's extrapolated initial guess (float: a
+  // guess only moves the iteration count, never the converged result's tolerance)
+  std::vector<float> pressure_previous;
+  std::vector<double> pnd;  // particle number density (small radius) of the last step
   std::vector<Kind> kind;
   std::vector<std::uint8_t> surface;  // 1 where NPCD marks a free-surface particle
   std::vector<std::int32_t> id;       // stable identity, survives sorting
@@ -47,6 +50,7 @@ struct Particles {
     f("id", id);
     f("body", body);
     f("area", area);
+    f("pressure_previous", pressure_previous);  // last: version 3 checkpoints end before it
   }
 
   /// Appends one particle with every field initialised.
@@ -61,6 +65,7 @@ struct Particles {
     id.push_back(static_cast<std::int32_t>(id.size()));
     body.push_back(body_index);
     area.push_back(a);
+    pressure_previous.push_back(0.0f);
     owned = position.size();
   }
 

@@ -56,6 +56,7 @@ MpsSolver<Dim>::MpsSolver(const CaseConfig& config)
                                                                   : DummyPressure::exclude),
       sort_by_cell_(config.method.particle_order == "cell"),
       collision_(config.method.collision == "koshizuka"),
+      extrapolate_guess_(config.method.ppe_initial_guess == "extrapolated"),
       shifting_(config.method.shifting == "velocity" ? Shifting::velocity
                 : config.method.shifting == "fixed"  ? Shifting::fixed
                                                      : Shifting::none),
@@ -156,11 +157,17 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     buildRhs(p);
     if (method_.ppe_preconditioner == "two-level") two_level_.update(p, particle_of_, matrix_);
   }
-  // 6. Solve (warm start from the previous pressure); P = 0 on the free surface.
+  // 6. Solve (warm start from the last two pressures); P = 0 on the free surface.
   {
     PhaseTimer t(times_.solve);
     x_.resize(info.unknowns);
-    parallelFor(info.unknowns, [&](std::size_t k) { x_[k] = p.pressure[particle_of_[k]]; });
+    parallelFor(info.unknowns, [&](std::size_t k) {
+      // A zero is a Dirichlet surface value (or a fresh particle): no trend to follow there.
+      const auto i = static_cast<std::size_t>(particle_of_[k]);
+      const double now = p.pressure[i];
+      const double before = p.pressure_previous[i];
+      x_[k] = extrapolate_guess_ && now != 0.0 && before != 0.0 ? 2.0 * now - before : now;
+    });
     const CgResult cg =
         solveCg(matrix_, rhs_, x_, method_.ppe_tolerance, method_.ppe_max_iterations,
                 method_.ppe_preconditioner, cg_,
@@ -170,6 +177,7 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     info.ppe_converged = cg.converged;
     parallelFor(n, [&](std::size_t i) {
       const double value = unknown_of_[i] >= 0 ? x_[unknown_of_[i]] : 0.0;
+      p.pressure_previous[i] = static_cast<float>(p.pressure[i]);
       p.pressure[i] = clip_negative_pressure_ ? std::max(value, 0.0) : value;
     });
     setDummyPressure(p);

@@ -104,6 +104,7 @@ class MpsSolver {
   // order_[k] is the particle moved to place k, place_ its inverse.
   std::vector<std::int32_t> order_, place_;
   bool collision_;
+  bool extrapolate_guess_;
   enum class Shifting { none, velocity, fixed } shifting_;
   bool wall_surface_by_pnd_;     // method.wall_surface = "pnd"
   bool clip_negative_pressure_;  // method.negative_pressure = "clip"

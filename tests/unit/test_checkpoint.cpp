@@ -3,9 +3,11 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -149,6 +151,55 @@ TEST(Checkpoint, RefusesAnotherVersionSayingWhatToDo) {
   const std::string what = readError(dir);
   EXPECT_NE(what.find("checkpoint version 2"), std::string::npos) << what;
   EXPECT_NE(what.find("without --resume"), std::string::npos) << what;
+  fs::remove_all(dir);
+}
+
+// A version 3 checkpoint (before pressure_previous, its last field) is read: the field
+// starts as the pressure, so the resumed run's first guess is Pⁿ, the version 3 build's.
+// The file is made from a version 4 one by cutting the field out and re-sealing it.
+TEST(Checkpoint, ReadsVersion3WithThePressureAsThePreviousOne) {
+  const fs::path dir = freshDir("v3");
+  const CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.01);
+  Particles<2> p = buildParticles(c);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p.pressure[i] = 10.0 + static_cast<double>(i);
+    p.pressure_previous[i] = -1.0f;
+  }
+  writeCheckpoint(dir, c, sampleState(), p, p.position);
+  std::string bytes;
+  {
+    std::ifstream in(dir / "state.bin", std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const std::string name = "pressure_previous";
+  const std::size_t at = bytes.find(name);
+  ASSERT_NE(at, std::string::npos);
+  const std::size_t begin = at - sizeof(std::uint64_t);  // the name's length
+  const std::size_t end = at + name.size() + 2 * sizeof(std::uint64_t) + p.size() * sizeof(float);
+  ASSERT_EQ(bytes.compare(end + sizeof(std::uint64_t), 11, "list_origin"), 0);
+  bytes.erase(begin, end - begin);
+  // Header: magic (8), version (4), dimension (4), payload size (8); checksum after it.
+  constexpr std::size_t kPayload = 24;
+  const std::uint32_t version = 3;
+  std::memcpy(bytes.data() + 8, &version, sizeof version);
+  const std::uint64_t size = bytes.size() - kPayload - sizeof(std::uint64_t);
+  std::memcpy(bytes.data() + 16, &size, sizeof size);
+  std::uint64_t h = 14695981039346656037ull;  // FNV-1a 64 of the payload
+  for (std::size_t k = kPayload; k < kPayload + size; ++k) {
+    h ^= static_cast<unsigned char>(bytes[k]);
+    h *= 1099511628211ull;
+  }
+  std::memcpy(bytes.data() + kPayload + size, &h, sizeof h);
+  {
+    std::ofstream out(dir / "state.bin", std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  }
+  const Checkpoint k = readCheckpoint(dir);
+  ASSERT_EQ(k.particles.size(), p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    EXPECT_EQ(k.particles.pressure[i], p.pressure[i]);
+    EXPECT_EQ(k.particles.pressure_previous[i], static_cast<float>(p.pressure[i]));
+  }
   fs::remove_all(dir);
 }
 

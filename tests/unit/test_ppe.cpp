@@ -6,6 +6,7 @@
 #include <Eigen/Sparse>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <random>
 
@@ -546,6 +547,56 @@ TEST(Solver, CellOrderChangesOnlyTheRounding) {
     EXPECT_LT((sorted.position[k] - kept.position[i]).norm(), 1e-9) << "id " << i;
     EXPECT_LT(std::abs(sorted.pressure[k] - kept.pressure[i]), 1e-6 * p_max) << "id " << i;
   }
+}
+
+// CG's extrapolated initial guess (2Pⁿ − Pⁿ⁻¹) starts closer to the answer than Pⁿ: fewer
+// iterations to the same relative residual ‖r‖ ≤ 1e-8 ‖b‖. The two runs stop at different
+// points inside that ball, so they differ at the tolerance's level, not the rounding's: the
+// error of P is at most κ · 1e-8 relative per step (κ < 5 000, Ppe tests), and the bounds
+// 1e-5 of the largest pressure and 1e-5 l0 after 200 steps leave room for that while a
+// wrong guess (a sign, a stale or mis-sorted field) would miss them by orders (measured:
+// 1.2e-6 l0 at most).
+TEST(Solver, ExtrapolatedGuessSavesIterationsAndKeepsTheSolution) {
+  CaseConfig plain_case = twoLevelDamBreak(4);
+  CaseConfig trend_case = plain_case;
+  plain_case.method.ppe_initial_guess = "previous";
+  trend_case.method.ppe_initial_guess = "extrapolated";
+  Particles<2> plain = buildParticles(plain_case);
+  Particles<2> trend = buildParticles(trend_case);
+  MpsSolver<2> plain_solver{plain_case};
+  MpsSolver<2> trend_solver{trend_case};
+  plain_solver.initialize(plain);
+  trend_solver.initialize(trend);
+  long plain_iterations = 0, trend_iterations = 0;
+  std::vector<double> before(trend.size());  // by id: the pressures before the last step
+  for (int s = 0; s < 200; ++s) {
+    if (s == 199)
+      for (std::size_t k = 0; k < trend.size(); ++k)
+        before[static_cast<std::size_t>(trend.id[k])] = trend.pressure[k];
+    const StepInfo a = plain_solver.step(plain, kDamBreakDt);
+    const StepInfo b = trend_solver.step(trend, kDamBreakDt);
+    ASSERT_TRUE(a.ppe_converged && b.ppe_converged) << "step " << s;
+    plain_iterations += a.ppe_iterations;
+    trend_iterations += b.ppe_iterations;
+  }
+  EXPECT_LT(trend_iterations, plain_iterations);
+  double p_max = 0.0;
+  for (double v : plain.pressure) p_max = std::max(p_max, std::abs(v));
+  ASSERT_GT(p_max, 100.0);
+  std::vector<std::size_t> at(plain.size());
+  for (std::size_t k = 0; k < plain.size(); ++k) at[static_cast<std::size_t>(plain.id[k])] = k;
+  for (std::size_t k = 0; k < trend.size(); ++k) {
+    const std::size_t m = at[static_cast<std::size_t>(trend.id[k])];
+    EXPECT_LT((trend.position[k] - plain.position[m]).norm(), 1e-5 * plain_case.particles.spacing)
+        << "id " << trend.id[k];
+    EXPECT_LT(std::abs(trend.pressure[k] - plain.pressure[m]), 1e-5 * p_max)
+        << "id " << trend.id[k];
+    // pressure_previous follows the particle through the sorts: it is last step's pressure.
+    EXPECT_EQ(trend.pressure_previous[k],
+              static_cast<float>(before[static_cast<std::size_t>(trend.id[k])]));
+  }
+  std::printf("[ info     ] CG iterations over 200 steps: %ld with Pn, %ld extrapolated\n",
+              plain_iterations, trend_iterations);
 }
 
 // restore() at the list positions of an earlier solver continues its run bit for bit: the
