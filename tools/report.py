@@ -157,7 +157,7 @@ class Run:
 
     def derive(self):
         self.Ip = self.tp = self.IF_wall = self.IF_prot = self.Vm = self.t0 = None
-        self.deck_peak = self.t_f = None
+        self.deck_peak = self.deck_peak_smooth = self.t_f = None
         if not self.complete:
             return
         self.t_f = rm.T_F.get(self.event, self.end)
@@ -175,9 +175,10 @@ class Run:
         t, v = self.column("volume_r0", "V [m^2]")
         if t:
             self.Vm, self.t0 = rm.mean_embarked_volume(t, v, self.t_f)
-        _, fy = self.column("deck_b0", "Fy [N/m]")
+        t, fy = self.column("deck_b0", "Fy [N/m]")
         if fy:
             self.deck_peak = max(abs(x) for x in fy)
+            self.deck_peak_smooth = rm.smoothed_peak(t, fy)
 
 
 def apply_overrides(doc, overrides):
@@ -313,7 +314,8 @@ class References:
 def derived_rows(runs, refs):
     header = ["run", "event", "protection", "lb [m]", "h1/l0", "status", "I_p [N s/m2]",
               "t_p [s]", "t_f [s]", "I_F wall [N s/m]", "|I_F| protection [N s/m]",
-              "V_m [m2]", "t_0 [s]", "peak deck Fy [N/m]", "wall reduction [%]",
+              "V_m [m2]", "t_0 [s]", "peak deck Fy [N/m]",
+              f"peak deck Fy, {rm.SMOOTH_WINDOW * 1e3:g} ms mean [N/m]", "wall reduction [%]",
               "volume reduction [%]", "note"]
     rows = []
     for r in runs:
@@ -334,7 +336,8 @@ def derived_rows(runs, refs):
             note.append(f"not in the numbers: {r.status}")
         rows.append([r.name, r.event, r.label if r.is_green_water else "?",
                      r.length, r.resolution, r.status, r.Ip, r.tp, r.t_f, r.IF_wall, r.IF_prot,
-                     r.Vm, r.t0, r.deck_peak, red_wall, red_vol, "; ".join(note)])
+                     r.Vm, r.t0, r.deck_peak, r.deck_peak_smooth, red_wall, red_vol,
+                     "; ".join(note)])
     return header, rows
 
 
@@ -391,14 +394,19 @@ def findings(best, refs, runs=()):
         rows.append([f"{event}: gratings carry smaller impulses than solid plates (|I_F| on the "
                      "protection, N s/m)", "grating < solid", ours, verdict])
     c1, c4 = refs.of_event("C1"), refs.of_event("C4")
-    if c1 and c4 and c1.deck_peak and c4.deck_peak:
-        ratio = c4.deck_peak / c1.deck_peak
+    if c1 and c4 and c1.deck_peak_smooth and c4.deck_peak_smooth:
+        # The verdict is on the peaks of the 50 ms means (rm.smoothed_peak says why); the raw
+        # peaks' ratio is printed beside it.
+        ratio = c4.deck_peak_smooth / c1.deck_peak_smooth
+        raw = c4.deck_peak / c1.deck_peak if c1.deck_peak else None
         ok = RATIO_RANGE[0] <= ratio <= RATIO_RANGE[1]
         tag = " (under-resolved)" if c1.under_resolved or c4.under_resolved else ""
         if c1.resolution != c4.resolution:
             tag += f" (C1 at h1/l0 = {c1.resolution}, C4 at {c4.resolution})"
-        rows.append(["C4 deck forces are about 10 times C1's (peak deck_b0 Fy, no protection)",
-                     "≈ 10", f"{ratio:.1f}",
+        window = f"{rm.SMOOTH_WINDOW * 1e3:g} ms"
+        ours = f"{ratio:.1f} ({window} means; raw peaks {raw:.1f})" if raw else f"{ratio:.1f}"
+        rows.append(["C4 deck forces are about 10 times C1's (peak deck_b0 Fy of the "
+                     f"{window} mean, no protection)", "≈ 10", ours,
                      ("reproduced" if ok else f"not reproduced (outside {RATIO_RANGE[0]:g}–"
                       f"{RATIO_RANGE[1]:g})") + tag])
     else:
@@ -444,13 +452,16 @@ def case_differences(a, b):
     return ", ".join(f"{k} = {fb.get(k, '(absent)')}" for k in keys)
 
 
-QUANTITIES = (("I_p [N s/m2]", "Ip"), ("I_F wall [N s/m]", "IF_wall"), ("V_m [m2]", "Vm"))
+QUANTITIES = (("I_p [N s/m2]", "Ip"), ("I_F wall [N s/m]", "IF_wall"), ("V_m [m2]", "Vm"),
+              ("peak deck Fy [N/m]", "deck_peak"),
+              (f"peak deck Fy, {rm.SMOOTH_WINDOW * 1e3:g} ms mean [N/m]", "deck_peak_smooth"))
 
 
 def ensembles(runs):
     """(header, rows) or None: per group of complete runs that differ only in
     particles.jitter_seed (particles.jitter > 0), the mean, sample standard deviation and
-    range of I_p, I_F on a0 and V_m: the run-to-run spread that one run's number carries.
+    range of I_p, I_F on a0, V_m and the deck force's peaks (raw and of the 50 ms mean): the
+    run-to-run spread that one run's number carries.
     Each group is followed by the other complete runs of the same event, protection and
     resolution (e.g. another PPE tolerance), with what differs in their case and how many
     standard deviations each lies from the group's mean. A seed met twice (the same folder

@@ -52,6 +52,18 @@ class PressureImpulse(unittest.TestCase):
         self.assertGreaterEqual(tp, 1.5 - rm.SMOOTH_WINDOW / 2)
         self.assertLessEqual(tp, 1.5 + rm.SMOOTH_WINDOW / 2)
 
+    def test_smoothed_peak_is_the_size_not_the_spike(self):
+        # 100 N/m from 0.5 s to 0.7 s with one sample of 1000 N/m at 0.6 s. The raw peak is the
+        # spike; the 50 ms mean at 0.6 s averages the 51 samples of [0.575, 0.625]: 50 of 100
+        # and the spike, 6000 / 51 (exact sums of small integers: 1e-9).
+        t = times(1.0)
+        y = [1000.0 if abs(x - 0.6) < 1e-9 else 100.0 if 0.5 - 1e-9 <= x <= 0.7 + 1e-9
+             else 0.0 for x in t]
+        self.assertAlmostEqual(rm.smoothed_peak(t, y), 6000.0 / 51.0, delta=1e-9)
+        # The sign does not matter (the deck force is downward, Fy < 0).
+        self.assertAlmostEqual(rm.smoothed_peak(t, [-v for v in y]), 6000.0 / 51.0, delta=1e-9)
+        self.assertIsNone(rm.smoothed_peak([], []))
+
     def test_second_wet_period_is_not_integrated(self):
         # Two 1 kPa plateaus 0.2–0.4 s and 1.0–1.2 s separated by 0.6 s of dry wall: I_p is the
         # first one only, 1000 × 0.2 = 200 N s/m² (± one sample of the edges, 1).
@@ -152,6 +164,7 @@ class Ensembles(unittest.TestCase):
             self.event, self.label, self.resolution = "C4", "no protection", 32
             self.config = ("C4", "none", "", None)
             self.Ip, self.IF_wall, self.Vm = ip, 36.0, None
+            self.deck_peak = self.deck_peak_smooth = None
 
     def test_groups_only_the_seed(self):
         runs = [self.FakeRun("s1", 1, ip=690.0), self.FakeRun("s2", 2, ip=700.0),

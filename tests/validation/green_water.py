@@ -14,7 +14,9 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
 from series import read_series  # noqa: E402
+import report_metrics as rm  # noqa: E402
 
 
 def summary(run):
@@ -33,6 +35,7 @@ def summary(run):
         "status": prov.get("status"), "reason": prov.get("reason", ""),
         "wall_seconds": prov.get("wall_seconds"), "particles": prov.get("particles"),
         "deck_peak": down[k], "deck_peak_t": t[k],
+        "deck_peak_smooth": rm.smoothed_peak(t, down),
         "wall_peak": wall[1][kw], "wall_peak_t": wall[0][kw],
         "volume_max": max(vol[1]), "volume_min": min(vol[1]), "volume_first": vol[1][0],
         "onset": onset, "series": (t, down, wall[0], wall[1], vol[0], vol[1]),
@@ -56,6 +59,11 @@ def main():
                  f"({c1['deck_peak_t']:.3f}) | {c4['deck_peak']:.1f} ({c4['deck_peak_t']:.3f}) | "
                  "C1 peaks ≈ 0.80 and 1.05 s |")
     lines.append(f"| C4 / C1 peak deck force | | {ratio:.1f} | ≈ 10 (VOF of SPEC: ≈ 9) |")
+    window = f"{rm.SMOOTH_WINDOW * 1e3:g} ms"
+    lines.append(f"| peak of the {window} mean deck force [N/m] | {c1['deck_peak_smooth']:.1f} | "
+                 f"{c4['deck_peak_smooth']:.1f} | |")
+    lines.append(f"| C4 / C1, {window} means | | "
+                 f"{c4['deck_peak_smooth'] / c1['deck_peak_smooth']:.1f} | ≈ 10 (VOF of SPEC: ≈ 9) |")
     lines.append(f"| peak wall force Fx on a0 [N/m] (time [s]) | {c1['wall_peak']:.1f} "
                  f"({c1['wall_peak_t']:.3f}) | {c4['wall_peak']:.1f} ({c4['wall_peak_t']:.3f}) | "
                  "C4 impact 0.55 s (MPS), 0.65 s (exp.) |")
