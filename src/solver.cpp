@@ -338,10 +338,26 @@ void MpsSolver<Dim>::sortByCell(Particles<Dim>& p) {
   p.forEachField([&](const char*, auto& field) { permute(field); });
   permute(pnd_start_);
   permute(u_start_);
-  place_.resize(n);
-  for (std::size_t k = 0; k < n; ++k) place_[order_[k]] = static_cast<std::int32_t>(k);
   permute(mirror_of_);
-  for (auto& m : mirror_of_) m = m >= 0 ? place_[m] : -1;
+  // The mirrors' values are old indices: they need the inverse permutation, which replaces
+  // order_ in place (each cycle followed once, a visited entry held as its complement), so
+  // no second index array is kept per particle.
+  auto& place = order_;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (place[i] < 0) continue;  // its cycle is done
+    const auto start = static_cast<std::int32_t>(i);
+    std::int32_t prev = start;
+    std::int32_t cur = place[i];
+    while (cur != start) {
+      const std::int32_t next = place[static_cast<std::size_t>(cur)];
+      place[static_cast<std::size_t>(cur)] = ~prev;
+      prev = cur;
+      cur = next;
+    }
+    place[i] = ~prev;
+  }
+  for (auto& k : place) k = ~k;
+  for (auto& m : mirror_of_) m = m >= 0 ? place[static_cast<std::size_t>(m)] : -1;
 }
 
 template <int Dim>

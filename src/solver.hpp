@@ -101,8 +101,8 @@ class MpsSolver {
   std::vector<std::int32_t> mirror_of_;  // dummy → nearest wall particle of its body
   bool sort_by_cell_;                    // method.particle_order = "cell"
   // Scratch of sortByCell (members so that a rebuild allocates nothing once sized):
-  // order_[k] is the particle moved to place k, place_ its inverse.
-  std::vector<std::int32_t> order_, place_;
+  // order_[k] is the particle moved to place k; after the move, its inverse (sortByCell).
+  std::vector<std::int32_t> order_;
   bool collision_;
   bool extrapolate_guess_;
   enum class Shifting { none, velocity, fixed } shifting_;
