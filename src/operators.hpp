@@ -27,6 +27,38 @@ void computePnd(const Particles<Dim>& p, const NeighborList<Dim>& nl, double re,
   });
 }
 
+/// computePnd and, in the same pass over the rows, ⟨∇·u⟩_i (divergenceAt's sum, in the same
+/// order, so both are bit-identical to the separate passes) for every particle that is not
+/// a dummy: store(i, div). One read of the neighbours' positions for the two sums.
+template <int Dim, typename Store>
+void computePndAndDivergence(const Particles<Dim>& p, const NeighborList<Dim>& nl, double re,
+                             double pnd0, const std::vector<Vec<Dim>>& u, std::vector<double>& pnd,
+                             Store store) {
+  pnd.resize(p.size());
+  const NeighborRows rows = nl.within(re);
+  parallelFor(p.size(), [&](std::size_t i) {
+    double s = 0.0;
+    if (p.kind[i] == Kind::dummy) {
+      for (const auto* j = rows.begin(i); j != rows.end(i); ++j)
+        s += weightFromSquared((p.position[*j] - p.position[i]).squaredNorm(), re);
+      pnd[i] = s;
+      return;
+    }
+    double d = 0.0;
+    const Vec<Dim> xi = p.position[i];
+    const Vec<Dim> ui = u[i];
+    for (const auto* j = rows.begin(i); j != rows.end(i); ++j) {
+      const Vec<Dim> r = p.position[*j] - xi;
+      const double r2 = r.squaredNorm();
+      const double w = weightFromSquared(r2, re);
+      s += w;
+      if (w > 0.0) d += (u[*j] - ui).dot(r) * w / r2;
+    }
+    pnd[i] = s;
+    store(i, Dim / pnd0 * d);
+  });
+}
+
 /// NPCD free-surface detection (Tsukamoto, Cheng & Motezuki 2016) with the corrected
 /// centroid deviation of SPEC §2:  σ_i = ‖Σ_j w_ij r_ij‖ / Σ_j w_ij.
 /// i is free surface if pnd_i < β pnd0 and (σ_i > δ l0 or N_i ≤ 4). Sets p.surface.

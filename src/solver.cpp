@@ -136,10 +136,15 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     PhaseTimer t(times_.neighbours);
     info.neighbours_rebuilt = refreshNeighbours(p) || info.neighbours_rebuilt;
   }
-  // 3. pnd* and 4. free-surface detection (NPCD).
+  // 3. pnd* with the source's divergence, and 4. free-surface detection (NPCD).
   {
     PhaseTimer t(times_.pnd_surface);
-    computePnd(p, nl_, re_small_, p.pnd);
+    // The divergence waits for buildRhs in the scratch (free from the predictor's end to the
+    // pressure gradient; the sort at step 2 used it before).
+    work_vec_.resize(n);
+    computePndAndDivergence(p, nl_, re_small_, small_.pnd0,
+                            source_velocity_start_ ? u_start_ : p.velocity, p.pnd,
+                            [this](std::size_t i, double div) { work_vec_[i][0] = div; });
     info.surface = detectFreeSurface(p, nl_, p.pnd, re_small_, small_.pnd0, method_.surface_beta,
                                      method_.surface_delta * l0_, wall_surface_by_pnd_,
                                      method_.surface_hysteresis, l0_);
@@ -243,11 +248,10 @@ void MpsSolver<Dim>::buildRhs(const Particles<Dim>& p) {
   const double c_pnd = cs * cs * rho_ / (l0_ * l0_);
   const double c_div = cs * rho_ / l0_;
   const std::vector<double>& pnd = source_pnd_start_ ? pnd_start_ : p.pnd;
-  const std::vector<Vec<Dim>>& u = source_velocity_start_ ? u_start_ : p.velocity;
   rhs_.resize(particle_of_.size());
   parallelFor(particle_of_.size(), [&](std::size_t k) {
     const std::size_t i = static_cast<std::size_t>(particle_of_[k]);
-    const double div = divergenceAt(p, nl_, u, i, re_small_, pnd0);
+    const double div = work_vec_[i][0];  // ⟨∇·u⟩_i, computed with pnd* at step 3
     rhs_[k] = -(c_pnd * (pnd0 - pnd[i]) / pnd0 + c_div * div);
   });
 }

@@ -552,6 +552,37 @@ TEST(Operators, DivergenceOfLinearFieldIsExactOnLattice) {
   EXPECT_NEAR(divergenceAt(f.p, f.nl, u, f.centre, 2.1 * f.l0, c.pnd0), 2.0, 1e-9);
 }
 
+// The fused pass of the step (pnd* and the source's divergence together) gives the separate
+// operators' values bit for bit (the same sums in the same order), on a disturbed lattice
+// with a velocity field that is not linear, dummies left out of the divergence.
+TEST(Operators, FusedPndAndDivergenceEqualTheSeparatePasses) {
+  LatticeFixture f;
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> jitter(-0.2 * f.l0, 0.2 * f.l0);
+  for (auto& x : f.p.position) x += Vec<2>(jitter(rng), jitter(rng));
+  for (std::size_t i = 0; i < f.p.size(); i += 7) f.p.kind[i] = Kind::dummy;
+  f.nl.build(f.p);
+  std::vector<Vec<2>> u(f.p.size());
+  for (std::size_t i = 0; i < u.size(); ++i) {
+    const auto& x = f.p.position[i];
+    u[i] = Vec<2>(std::sin(40.0 * x[0]) * x[1], x[0] * x[0] - 3.0 * x[1]);
+  }
+  const double re = 2.1 * f.l0;
+  const double pnd0 = latticeConstants<2>(re, f.l0).pnd0;
+  std::vector<double> pnd_fused, pnd_alone;
+  std::vector<double> div(f.p.size(), -1.0);
+  computePndAndDivergence(f.p, f.nl, re, pnd0, u, pnd_fused,
+                          [&](std::size_t i, double d) { div[i] = d; });
+  computePnd(f.p, f.nl, re, pnd_alone);
+  for (std::size_t i = 0; i < f.p.size(); ++i) {
+    EXPECT_EQ(pnd_fused[i], pnd_alone[i]) << i;
+    if (f.p.kind[i] == Kind::dummy)
+      EXPECT_EQ(div[i], -1.0) << i;  // not stored
+    else
+      EXPECT_EQ(div[i], divergenceAt(f.p, f.nl, u, i, re, pnd0)) << i;
+  }
+}
+
 // The concentration gradient of particle shifting: zero on the full lattice (odd moments
 // vanish), and for the centre particle moved by δ along x it points along +x (towards the
 // neighbours it came closer to: −D ∇C moves it back), with no y part (mirror symmetry) and,
