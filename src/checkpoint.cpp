@@ -218,14 +218,9 @@ Checkpoint decode(const std::string& bytes, const fs::path& file) {
   c.particles.ghost = r.get<std::uint64_t>();
   c.particles.forEachField([&](const char* name, auto& field) {
     using T = typename std::decay_t<decltype(field)>::value_type;
-    if constexpr (std::is_same_v<T, float>) {
-      if (version < 4 && std::strcmp(name, "pressure_previous") == 0) {
-        // Not in version 3 (its last field): no trend yet, the guess starts from P.
-        field.resize(c.particles.pressure.size());
-        for (std::size_t k = 0; k < field.size(); ++k)
-          field[k] = static_cast<float>(c.particles.pressure[k]);
-        return;
-      }
+    if (version < 4 && std::strcmp(name, "pressure_previous") == 0) {
+      field.resize(n);  // not in version 3: set from the pressure below, once it is read
+      return;
     }
     const std::string stored = r.getString();
     const auto element = r.get<std::uint64_t>();
@@ -236,6 +231,11 @@ Checkpoint decode(const std::string& bytes, const fs::path& file) {
     field.resize(count);
     std::memcpy(static_cast<void*>(field.data()), r.take(count * sizeof(T)), count * sizeof(T));
   });
+  if (version < 4) {
+    // No trend yet: the first resumed guess is P itself, as the version 3 build's was.
+    for (std::size_t k = 0; k < n; ++k)
+      c.particles.pressure_previous[k] = static_cast<float>(c.particles.pressure[k]);
+  }
   if (r.getString() != "list_origin" || r.get<std::uint64_t>() != n)
     throw CheckpointError(where + "the neighbour lists' positions do not match the particles");
   c.list_origin.resize(n);

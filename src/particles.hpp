@@ -50,7 +50,7 @@ struct Particles {
     f("id", id);
     f("body", body);
     f("area", area);
-    f("pressure_previous", pressure_previous);  // last: version 3 checkpoints end before it
+    f("pressure_previous", pressure_previous);  // added in checkpoint version 4
   }
 
   /// Appends one particle with every field initialised.

@@ -354,6 +354,29 @@ def verdict_reduction(ours, paper, run, status="not run"):
     return "not reproduced" + tag, ours
 
 
+def deck_ratio_finding(c1, c4):
+    """The row of "C4 deck forces are about 10 times C1's" from the unprotected runs c1, c4
+    (either None when not run). The verdict is on the peaks of the deck force's 50 ms means
+    (rm.smoothed_peak says why); the raw peaks' ratio is printed beside it."""
+    window = f"{rm.SMOOTH_WINDOW * 1e3:g} ms"
+    finding = f"C4 deck forces are about 10 times C1's (peak deck_b0 Fy of the {window} mean, " \
+              "no protection)"
+    if c1 is None or c4 is None:
+        return [finding, "≈ 10", "–", "not comparable (c1-none or c4-none not run)"]
+    if not c1.deck_peak_smooth or c4.deck_peak_smooth is None:
+        return [finding, "≈ 10", "–", "not comparable (no load on C1's deck)"]
+    ratio = c4.deck_peak_smooth / c1.deck_peak_smooth
+    raw = c4.deck_peak / c1.deck_peak if c1.deck_peak else None
+    ok = RATIO_RANGE[0] <= ratio <= RATIO_RANGE[1]
+    tag = " (under-resolved)" if c1.under_resolved or c4.under_resolved else ""
+    if c1.resolution != c4.resolution:
+        tag += f" (C1 at h1/l0 = {c1.resolution}, C4 at {c4.resolution})"
+    ours = f"{ratio:.1f} ({window} means; raw peaks {raw:.1f})" if raw else f"{ratio:.1f}"
+    verdict = "reproduced" if ok else \
+        f"not reproduced (outside {RATIO_RANGE[0]:g}–{RATIO_RANGE[1]:g})"
+    return [finding, "≈ 10", ours, verdict + tag]
+
+
 def findings(best, refs, runs=()):
     statuses = {}
     for r in runs:  # why a configuration has no complete run: "failed", "not run", ...
@@ -393,25 +416,7 @@ def findings(best, refs, runs=()):
             ours = "; ".join(text for _, text in pairs)
         rows.append([f"{event}: gratings carry smaller impulses than solid plates (|I_F| on the "
                      "protection, N s/m)", "grating < solid", ours, verdict])
-    c1, c4 = refs.of_event("C1"), refs.of_event("C4")
-    if c1 and c4 and c1.deck_peak_smooth and c4.deck_peak_smooth:
-        # The verdict is on the peaks of the 50 ms means (rm.smoothed_peak says why); the raw
-        # peaks' ratio is printed beside it.
-        ratio = c4.deck_peak_smooth / c1.deck_peak_smooth
-        raw = c4.deck_peak / c1.deck_peak if c1.deck_peak else None
-        ok = RATIO_RANGE[0] <= ratio <= RATIO_RANGE[1]
-        tag = " (under-resolved)" if c1.under_resolved or c4.under_resolved else ""
-        if c1.resolution != c4.resolution:
-            tag += f" (C1 at h1/l0 = {c1.resolution}, C4 at {c4.resolution})"
-        window = f"{rm.SMOOTH_WINDOW * 1e3:g} ms"
-        ours = f"{ratio:.1f} ({window} means; raw peaks {raw:.1f})" if raw else f"{ratio:.1f}"
-        rows.append(["C4 deck forces are about 10 times C1's (peak deck_b0 Fy of the "
-                     f"{window} mean, no protection)", "≈ 10", ours,
-                     ("reproduced" if ok else f"not reproduced (outside {RATIO_RANGE[0]:g}–"
-                      f"{RATIO_RANGE[1]:g})") + tag])
-    else:
-        rows.append(["C4 deck forces are about 10 times C1's", "≈ 10", "–",
-                     "not comparable (c1-none or c4-none not run)"])
+    rows.append(deck_ratio_finding(refs.of_event("C1"), refs.of_event("C4")))
     return ["paper finding (SPEC §4)", "paper", "ours", "verdict"], rows
 
 

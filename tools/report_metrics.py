@@ -94,8 +94,8 @@ def smoothed_peak(t, y, window=SMOOTH_WINDOW):
     """max |moving average of y over `window`|: the size of a force, not of its noisiest
     sample. A raw MPS force peak is one sample of an impact spike: over five C4 runs at
     h1/l0 = 32 that differ only in a 1e-6 l0 displacement of the start, the raw peak of the
-    deck force spread by 19 % (sample standard deviation over the mean), its 50 ms mean by
-    1.8 % (studies/ensemble.toml, docs/study/README.md). None for an empty series."""
+    deck force spread by 19 % (sample standard deviation over the mean), the peak of its 50 ms
+    mean by 1.5 % (studies/ensemble.toml, docs/study/ensemble/). None for an empty series."""
     if not t:
         return None
     return max(abs(v) for v in moving_average(t, y, window))

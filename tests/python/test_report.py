@@ -131,6 +131,22 @@ class Verdicts(unittest.TestCase):
         self.assertTrue(report.verdict_reduction(-20.0, 30.0, r)[0].startswith("not reproduced"))
         self.assertTrue(report.verdict_reduction(None, 30.0, None)[0].startswith("not comparable"))
 
+    def test_deck_ratio_is_judged_on_the_smoothed_peaks(self):
+        # Raw peaks 750 and 15 (ratio 50, outside 5–20); 50 ms peaks 232 and 13.75 (16.9,
+        # inside): the verdict follows the smoothed ratio and prints the raw one beside it.
+        def run(raw, smooth, resolution=32):
+            r = self.FakeRun()
+            r.deck_peak, r.deck_peak_smooth, r.resolution = raw, smooth, resolution
+            r.under_resolved = resolution < 128
+            return r
+        row = report.deck_ratio_finding(run(15.0, 13.75), run(750.0, 232.0))
+        self.assertEqual(row[2], "16.9 (50 ms means; raw peaks 50.0)")
+        self.assertEqual(row[3], "reproduced (under-resolved)")
+        row = report.deck_ratio_finding(run(15.0, 13.75, 256), run(750.0, 300.0, 256))
+        self.assertTrue(row[3].startswith("not reproduced (outside 5–20)"), row[3])  # 21.8
+        self.assertIn("not run", report.deck_ratio_finding(None, run(750.0, 232.0))[3])
+        self.assertIn("no load", report.deck_ratio_finding(run(0.0, 0.0), run(750.0, 232.0))[3])
+
     def test_overrides_like_set(self):
         doc = {"green_water": {"h0": 0.3, "resolution": 32}}
         out = report.apply_overrides(doc, ["green_water.h0=0.171",
@@ -164,7 +180,7 @@ class Ensembles(unittest.TestCase):
             self.event, self.label, self.resolution = "C4", "no protection", 32
             self.config = ("C4", "none", "", None)
             self.Ip, self.IF_wall, self.Vm = ip, 36.0, None
-            self.deck_peak = self.deck_peak_smooth = None
+            self.deck_peak, self.deck_peak_smooth = 2.0 * ip, ip / 3.0
 
     def test_groups_only_the_seed(self):
         runs = [self.FakeRun("s1", 1, ip=690.0), self.FakeRun("s2", 2, ip=700.0),
@@ -189,6 +205,12 @@ class Ensembles(unittest.TestCase):
         plain = [r for r in rows if r[0].startswith("plain") and r[4] == "I_p [N s/m2]"]
         self.assertEqual(plain[0][10], "-60")
         self.assertNotIn(("C4 no protection: s1, s2, s3", "V_m [m2]"), by)  # no values
+        # The deck peaks have rows of their own: raw 2 I_p (mean 1400, std 20), the 50 ms
+        # peak I_p / 3 (mean 233.3, printed without decimals from 100 up; std 3.333).
+        raw = by[("C4 no protection: s1, s2, s3", "peak deck Fy [N/m]")]
+        self.assertEqual((raw[5], raw[6]), ("1400", "20"))
+        smooth = by[("C4 no protection: s1, s2, s3", "peak deck Fy, 50 ms mean [N/m]")]
+        self.assertEqual((smooth[5], smooth[6]), ("233", "3.33"))
         self.assertFalse(any("failed" in r[0] for r in rows))
         self.assertIsNone(report.ensembles([self.FakeRun("plain", 1, jitter=0.0)]))
 

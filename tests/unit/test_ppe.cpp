@@ -550,12 +550,15 @@ TEST(Solver, CellOrderChangesOnlyTheRounding) {
 }
 
 // CG's extrapolated initial guess (2Pⁿ − Pⁿ⁻¹) starts closer to the answer than Pⁿ: fewer
-// iterations to the same relative residual ‖r‖ ≤ 1e-8 ‖b‖. The two runs stop at different
-// points inside that ball, so they differ at the tolerance's level, not the rounding's: the
-// error of P is at most κ · 1e-8 relative per step (κ < 5 000, Ppe tests), and the bounds
-// 1e-5 of the largest pressure and 1e-5 l0 after 200 steps leave room for that while a
-// wrong guess (a sign, a stale or mis-sorted field) would miss them by orders (measured:
-// 1.2e-6 l0 at most).
+// iterations to the same relative residual ‖r‖ ≤ 1e-8 ‖b‖. CG reaches that tolerance from any
+// start, so what tells a good guess from a bad one is the iteration count: over these 200
+// steps 4 107 against 4 327 (−5.1 %), and the test asks for at least 2 % fewer (a sign error,
+// 2Pⁿ + Pⁿ⁻¹, or a field left unsorted starts further off than Pⁿ and costs more). The two
+// runs stop at different points inside the tolerance's ball, so they differ at its level,
+// not the rounding's: the error of P is at most κ · 1e-8 relative per step (κ < 5 000, Ppe
+// tests), within the bounds 1e-5 of the largest pressure and 1e-5 l0 after 200 steps
+// (measured: 1.2e-6 l0 at most). The previous pressure is checked to follow the particles
+// through the sorts.
 TEST(Solver, ExtrapolatedGuessSavesIterationsAndKeepsTheSolution) {
   CaseConfig plain_case = twoLevelDamBreak(4);
   CaseConfig trend_case = plain_case;
@@ -579,7 +582,7 @@ TEST(Solver, ExtrapolatedGuessSavesIterationsAndKeepsTheSolution) {
     plain_iterations += a.ppe_iterations;
     trend_iterations += b.ppe_iterations;
   }
-  EXPECT_LT(trend_iterations, plain_iterations);
+  EXPECT_LT(static_cast<double>(trend_iterations), 0.98 * static_cast<double>(plain_iterations));
   double p_max = 0.0;
   for (double v : plain.pressure) p_max = std::max(p_max, std::abs(v));
   ASSERT_GT(p_max, 100.0);
