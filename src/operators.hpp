@@ -38,12 +38,6 @@ void computePndAndDivergence(const Particles<Dim>& p, const NeighborList<Dim>& n
   const NeighborRows rows = nl.within(re);
   parallelFor(p.size(), [&](std::size_t i) {
     double s = 0.0;
-    if (p.kind[i] == Kind::dummy) {
-      for (const auto* j = rows.begin(i); j != rows.end(i); ++j)
-        s += weightFromSquared((p.position[*j] - p.position[i]).squaredNorm(), re);
-      pnd[i] = s;
-      return;
-    }
     double d = 0.0;
     const Vec<Dim> xi = p.position[i];
     const Vec<Dim> ui = u[i];
@@ -55,7 +49,7 @@ void computePndAndDivergence(const Particles<Dim>& p, const NeighborList<Dim>& n
       if (w > 0.0) d += (u[*j] - ui).dot(r) * w / r2;
     }
     pnd[i] = s;
-    store(i, Dim / pnd0 * d);
+    if (p.kind[i] != Kind::dummy) store(i, Dim / pnd0 * d);  // dummies get no equation
   });
 }
 
