@@ -177,8 +177,7 @@ class Run:
             self.Vm, self.t0 = rm.mean_embarked_volume(t, v, self.t_f)
         t, fy = self.column("deck_b0", "Fy [N/m]")
         if fy:
-            self.deck_peak = max(abs(x) for x in fy)
-            self.deck_peak_smooth = rm.smoothed_peak(t, fy)
+            self.deck_peak, _, self.deck_peak_smooth = rm.deck_peaks(t, fy)
 
 
 def apply_overrides(doc, overrides):

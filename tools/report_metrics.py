@@ -91,14 +91,27 @@ def first_peak_end(t, p):
 
 
 def smoothed_peak(t, y, window=SMOOTH_WINDOW):
-    """max |moving average of y over `window`|: the size of a force, not of its noisiest
+    """max of the moving average of y over `window`: the size of a force, not of its noisiest
     sample. A raw MPS force peak is one sample of an impact spike: over five C4 runs at
     h1/l0 = 32 that differ only in a 1e-6 l0 displacement of the start, the raw peak of the
     deck force spread by 19 % (sample standard deviation over the mean), the peak of its 50 ms
     mean by 1.5 % (studies/ensemble.toml, docs/study/ensemble/). None for an empty series."""
     if not t:
         return None
-    return max(abs(v) for v in moving_average(t, y, window))
+    return max(moving_average(t, y, window))
+
+
+def deck_peaks(t, fy, window=SMOOTH_WINDOW):
+    """(raw peak, time of it, peak of the `window` mean) of the load pushing the deck down,
+    -Fy on deck_b0 [N/m]: what the paper's balance under the deck measures (Fig. 3c-d). An
+    upward sample (suction, Fy > 0) is not a deck load, however large. The one definition of
+    "peak deck force" that the report and tests/validation/green_water.py share.
+    (None, None, None) for an empty series."""
+    if not t:
+        return None, None, None
+    down = [-v for v in fy]
+    k = max(range(len(down)), key=lambda i: down[i])
+    return down[k], t[k], smoothed_peak(t, down, window)
 
 
 def pressure_impulse(t, p):

@@ -60,9 +60,21 @@ class PressureImpulse(unittest.TestCase):
         y = [1000.0 if abs(x - 0.6) < 1e-9 else 100.0 if 0.5 - 1e-9 <= x <= 0.7 + 1e-9
              else 0.0 for x in t]
         self.assertAlmostEqual(rm.smoothed_peak(t, y), 6000.0 / 51.0, delta=1e-9)
-        # The sign does not matter (the deck force is downward, Fy < 0).
-        self.assertAlmostEqual(rm.smoothed_peak(t, [-v for v in y]), 6000.0 / 51.0, delta=1e-9)
         self.assertIsNone(rm.smoothed_peak([], []))
+
+    def test_deck_peak_is_the_downward_load(self):
+        # Fy on the deck: -100 N/m (pushed down) from 0.5 to 0.7 s with one -1000 sample at
+        # 0.6 s, and a +2000 N/m upward sample at 0.9 s, larger but not a deck load. Raw peak:
+        # the 1000 N/m at 0.6 s; the 50 ms mean: 6000 / 51 as above, the upward sample's mean
+        # 2000 / 51 being smaller and of the other sign (exact small-integer sums: 1e-9).
+        t = times(1.0)
+        fy = [-1000.0 if abs(x - 0.6) < 1e-9 else -100.0 if 0.5 - 1e-9 <= x <= 0.7 + 1e-9
+              else 2000.0 if abs(x - 0.9) < 1e-9 else 0.0 for x in t]
+        raw, when, smooth = rm.deck_peaks(t, fy)
+        self.assertAlmostEqual(raw, 1000.0, delta=1e-9)
+        self.assertAlmostEqual(when, 0.6, delta=1e-9)
+        self.assertAlmostEqual(smooth, 6000.0 / 51.0, delta=1e-9)
+        self.assertEqual(rm.deck_peaks([], []), (None, None, None))
 
     def test_second_wet_period_is_not_integrated(self):
         # Two 1 kPa plateaus 0.2–0.4 s and 1.0–1.2 s separated by 0.6 s of dry wall: I_p is the

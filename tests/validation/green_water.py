@@ -28,14 +28,13 @@ def summary(run):
         prov = json.load(f)
     t = deck[0]
     down = [-v for v in deck[2]]  # Fy: the deck is pushed down
-    k = max(range(len(down)), key=lambda i: down[i])
+    peak, peak_t, peak_smooth = rm.deck_peaks(t, deck[2])
     kw = max(range(len(wall[1])), key=lambda i: wall[1][i])
     onset = next((tt for tt, v in zip(vol[0], vol[1]) if v > 0), None)
     return {
         "status": prov.get("status"), "reason": prov.get("reason", ""),
         "wall_seconds": prov.get("wall_seconds"), "particles": prov.get("particles"),
-        "deck_peak": down[k], "deck_peak_t": t[k],
-        "deck_peak_smooth": rm.smoothed_peak(t, down),
+        "deck_peak": peak, "deck_peak_t": peak_t, "deck_peak_smooth": peak_smooth,
         "wall_peak": wall[1][kw], "wall_peak_t": wall[0][kw],
         "volume_max": max(vol[1]), "volume_min": min(vol[1]), "volume_first": vol[1][0],
         "onset": onset, "series": (t, down, wall[0], wall[1], vol[0], vol[1]),
