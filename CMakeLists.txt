@@ -66,6 +66,7 @@ add_library(greenmps_core
   src/two_level.cpp
   src/probes.cpp
   src/output.cpp
+  src/resume.cpp
   src/run.cpp
   src/study.cpp
   src/study_run.cpp
