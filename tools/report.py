@@ -120,6 +120,7 @@ class Run:
         self.protection = prot.get("type", "none")
         self.orientation = prot.get("orientation", "") if self.protection != "none" else ""
         self.length = prot.get("length") if self.protection != "none" else None
+        self.variant = geometry_variant(prot) if self.protection == "grating" else ""
         self.resolution = gw.get("resolution")
         if self.resolution is not None:
             self.resolution = int(round(self.resolution))
@@ -145,7 +146,8 @@ class Run:
     def label(self):
         if self.protection == "none":
             return "no protection"
-        return f"{self.protection} {self.orientation} {self.length:.3f} m"
+        text = f"{self.protection} {self.orientation} {self.length:.3f} m"
+        return f"{text}, {self.variant}" if self.variant else text
 
     @property
     def under_resolved(self):
@@ -229,11 +231,29 @@ def collect(dirs):
     return unique, studies
 
 
+def geometry_variant(protection):
+    """How a grating differs from the paper's member of its configuration, in words ("" when
+    it does not): a slat angle other than 45 degrees (the sense of the slats,
+    studies/slats.toml), or a slat pitch or thickness other than the defaults tb and tb/3."""
+    parts = []
+    angle = protection.get("slat_angle", 45.0)
+    if abs(angle - 45.0) > 1e-9:
+        parts.append(f"slats {angle:g}°")
+    tb = protection.get("thickness", 0.006)
+    pitch = protection.get("slat_pitch", tb)
+    slat = protection.get("slat_thickness", tb / 3.0)
+    if abs(pitch - tb) > 1e-12 or abs(slat - tb / 3.0) > 1e-12:
+        parts.append(f"slat pitch {pitch * 1e3:g} mm, thickness {slat * 1e3:g} mm")
+    return "; ".join(parts)
+
+
 def primary_runs(runs):
-    """Per configuration (event, protection, orientation, length): the finest complete run."""
+    """Per configuration (event, protection, orientation, length): the finest complete run of
+    the paper's geometry. A variant (a grating with its slats mirrored, say) is in the derived
+    table under its own label, never the member a paper finding or figure is judged on."""
     best = {}
     for r in runs:
-        if not r.complete:
+        if not r.complete or getattr(r, "variant", ""):
             continue
         if r.config not in best or (r.resolution or 0) > (best[r.config].resolution or 0):
             best[r.config] = r
@@ -401,6 +421,8 @@ def deck_ratio_finding(c1, c4):
 def findings(best, refs, runs=()):
     statuses = {}
     for r in runs:  # why a configuration has no complete run: "failed", "not run", ...
+        if getattr(r, "variant", ""):
+            continue
         if r.case or r.status != "not run":
             statuses.setdefault(r.config, r.status)
         else:

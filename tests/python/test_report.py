@@ -6,7 +6,9 @@ tolerance beside it: trapezoidal integrals of piecewise-linear series are exact 
 integrals of a step sampled every 1 ms carry at most half a sample of the step (stated).
 """
 import os
+import json
 import sys
+import tempfile
 import unittest
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
@@ -305,6 +307,41 @@ class ConvergenceTable(unittest.TestCase):
         self.assertAlmostEqual(row32[header.index("Δt [ms]")], 0.1, places=12)  # fixed: a number
         # The failed fixed-step run (not complete) gives no row.
         self.assertNotIn(930.0, [row[header.index("I_p ours [N s/m2]")] for row in rows])
+
+
+class Variants(unittest.TestCase):
+    """A grating whose geometry is not the paper's (mirrored slats) is listed, not judged."""
+
+    @staticmethod
+    def member(root, name, **protection):
+        folder = os.path.join(root, name)
+        os.makedirs(folder)
+        prot = {"type": "grating", "orientation": "horizontal", "length": 0.04,
+                "thickness": 0.006, "slat_angle": 45.0, "slat_pitch": 0.006,
+                "slat_thickness": 0.006 / 3.0}
+        prot.update(protection)
+        with open(os.path.join(folder, "provenance.json"), "w") as f:
+            json.dump({"status": "completed",
+                       "green_water": {"h0": 0.171, "resolution": 85.0, "protection": prot}}, f)
+        return report.Run(folder)
+
+    def test_mirrored_slats_are_a_variant(self):
+        with tempfile.TemporaryDirectory() as root:
+            paper = self.member(root, "c1-grating-horizontal-040")
+            mirrored = self.member(root, "mirrored", slat_angle=135.0)
+            finer = self.member(root, "pitch", slat_pitch=0.008)
+            self.assertEqual(paper.variant, "")
+            self.assertEqual(paper.label, "grating horizontal 0.040 m")
+            self.assertEqual(mirrored.label, "grating horizontal 0.040 m, slats 135°")
+            self.assertIn("slat pitch 8 mm", finer.variant)
+            # The same configuration (event, type, orientation, length) ...
+            self.assertEqual(paper.config, mirrored.config)
+            # ... but only the paper's geometry is the member a finding is judged on,
+            best = report.primary_runs([mirrored, paper, finer])
+            self.assertIs(best[paper.config], paper)
+            # and a variant alone leaves the configuration without one.
+            self.assertEqual(report.primary_runs([mirrored]), {})
+
 
 
 if __name__ == "__main__":
