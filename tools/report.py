@@ -253,7 +253,7 @@ def primary_runs(runs):
     table under its own label, never the member a paper finding or figure is judged on."""
     best = {}
     for r in runs:
-        if not r.complete or getattr(r, "variant", ""):
+        if not r.complete or r.variant:
             continue
         if r.config not in best or (r.resolution or 0) > (best[r.config].resolution or 0):
             best[r.config] = r
@@ -421,7 +421,7 @@ def deck_ratio_finding(c1, c4):
 def findings(best, refs, runs=()):
     statuses = {}
     for r in runs:  # why a configuration has no complete run: "failed", "not run", ...
-        if getattr(r, "variant", ""):
+        if r.variant:
             continue
         if r.case or r.status != "not run":
             statuses.setdefault(r.config, r.status)

@@ -5,8 +5,8 @@ Each expected value below is worked out by hand from the series' definition, wit
 tolerance beside it: trapezoidal integrals of piecewise-linear series are exact (1e-12), and
 integrals of a step sampled every 1 ms carry at most half a sample of the step (stated).
 """
-import os
 import json
+import os
 import sys
 import tempfile
 import unittest
@@ -341,7 +341,6 @@ class Variants(unittest.TestCase):
             self.assertIs(best[paper.config], paper)
             # and a variant alone leaves the configuration without one.
             self.assertEqual(report.primary_runs([mirrored]), {})
-
 
 
 if __name__ == "__main__":
