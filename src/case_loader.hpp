@@ -37,4 +37,12 @@ CaseConfig loadCaseFromString(std::string_view text, const std::string& source_n
 /// back into an equal CaseConfig.
 std::string caseToToml(const CaseConfig& config);
 
+/// caseToToml without the case's description, which documents a run and changes none of it:
+/// two runs are of the same case when these texts are equal (a study's member folders, a
+/// checkpoint's resume).
+std::string caseIdentityText(const CaseConfig& config);
+
+/// A TOML basic string holding `s`: quotes, backslashes and control characters escaped.
+std::string tomlString(std::string_view s);
+
 }  // namespace greenmps

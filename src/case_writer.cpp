@@ -10,10 +10,7 @@
 
 namespace greenmps {
 
-namespace {
-
-/// A TOML basic string: quotes, backslashes and control characters escaped.
-std::string str(std::string_view s) {
+std::string tomlString(std::string_view s) {
   std::string out = "\"";
   for (const char ch : s) {
     switch (ch) {
@@ -49,6 +46,12 @@ std::string str(std::string_view s) {
     }
   }
   return out + "\"";
+}
+
+namespace {
+
+std::string str(std::string_view s) {
+  return tomlString(s);
 }
 
 /// A TOML float that reads back as exactly `v`.
@@ -177,6 +180,12 @@ std::string caseToToml(const CaseConfig& c) {
   }
   for (const ProbeConfig& p : c.probes) writeProbe(os, p);
   return os.str();
+}
+
+std::string caseIdentityText(const CaseConfig& config) {
+  CaseConfig c = config;
+  c.description.clear();
+  return caseToToml(c);
 }
 
 }  // namespace greenmps

@@ -283,7 +283,7 @@ std::string checkpointCaseText(const CaseConfig& config) {
   c.time.checkpoint_interval = 0.0;
   c.time.checkpoint_wall_interval = 0.0;
   c.source_file.clear();
-  return caseToToml(c);
+  return caseIdentityText(c);
 }
 
 void writeCheckpoint(const fs::path& dir, const CaseConfig& config, const RunState& state,

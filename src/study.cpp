@@ -212,7 +212,9 @@ Study loadStudyFromString(const std::string& text, const std::string& source_nam
     for (std::size_t n = 0; n < count; ++n) {
       StudyMember member;
       member.line = m.line();
-      member.overrides = study_set;
+      // First, so that a description the study file sets itself wins.
+      member.overrides = {"case.description=" + tomlString("")};
+      member.overrides.insert(member.overrides.end(), study_set.begin(), study_set.end());
       member.overrides.insert(member.overrides.end(), matrix_set.begin(), matrix_set.end());
       // First axis outermost: index digits from the last axis.
       std::vector<std::size_t> pick(axes.size());
@@ -232,6 +234,14 @@ Study loadStudyFromString(const std::string& text, const std::string& source_nam
         }
       }
       member.overrides.push_back("case.name=\"" + member.name + "\"");
+      // The base case's description would name the base's configuration ("no protection,
+      // h1/l0 = 32"), not the member's.
+      std::string what;
+      for (const auto& [key, value] : member.values)
+        what += (what.empty() ? "" : ", ") + key + "=" + value;
+      member.overrides.front() =
+          "case.description=" + tomlString("study " + study.name + ", member " + member.name +
+                                           (what.empty() ? "" : ": " + what));
       if (const auto it = names.find(member.name); it != names.end()) {
         m.failHere("member name \"" + member.name + "\" is produced twice (first by the " +
                    "[[matrix]] at line " + std::to_string(it->second) +
@@ -323,13 +333,12 @@ MemberState memberState(const Study& study, const StudyMember& member, const Cas
   const fs::path dir = memberFolder(study, member);
   const std::string status = runStatus(dir);
   if (status.empty()) return MemberState::missing;
-  const std::string expected = caseToToml(config);
-  if (readText(dir / "case.toml") != expected) {
-    // Written by another greenmps version (a key added since, its default filled in now):
-    // the same case if it reads back to the same case as run.
+  if (readText(dir / "case.toml") != caseToToml(config)) {
+    // Written by another greenmps version (a key added since, its default filled in now, or
+    // the member's description): the same case if it reads back to the same case as run.
     try {
       const CaseConfig old = loadCase((dir / "case.toml").string());
-      if (caseToToml(old) != expected) return MemberState::changed;
+      if (caseIdentityText(old) != caseIdentityText(config)) return MemberState::changed;
     } catch (const CaseError&) {
       return MemberState::changed;
     }

@@ -276,6 +276,9 @@ TEST(Checkpoint, RefusesAnotherCaseNamingTheLine) {
   c.time.checkpoint_interval = 0.5;
   c.time.checkpoint_wall_interval = 1.0;
   EXPECT_NO_THROW(checkSameCase(k, c));
+  // Nor does the description (a study member's, since members have their own).
+  c.description = "study s, member m: green_water.h0=0.3";
+  EXPECT_NO_THROW(checkSameCase(k, c));
   c.time.end = 2.0;
   try {
     checkSameCase(k, c);

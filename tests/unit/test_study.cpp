@@ -1,6 +1,8 @@
 // Study files: the matrix expansion (names, order, overrides) and its refusals.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "case_loader.hpp"
@@ -8,6 +10,8 @@
 
 namespace greenmps {
 namespace {
+
+namespace fs = std::filesystem;
 
 const std::string kBase = std::string(GREENMPS_SOURCE_DIR) + "/cases/green-water/c4-none.toml";
 
@@ -35,8 +39,13 @@ values = [0.04, 0.075]
   EXPECT_EQ(s.members[2].name, "c4-0p04");
   EXPECT_EQ(s.members[3].name, "c4-0p075");
   const std::vector<std::string> expected = {
-      "time.end=0.5", "green_water.resolution=16", "green_water.h0=0.3",
-      "green_water.protection.length=0.075", "case.name=\"c4-0p075\""};
+      "case.description=\"study s, member c4-0p075: green_water.h0=0.3, "
+      "green_water.protection.length=0.075\"",
+      "time.end=0.5",
+      "green_water.resolution=16",
+      "green_water.h0=0.3",
+      "green_water.protection.length=0.075",
+      "case.name=\"c4-0p075\""};
   EXPECT_EQ(s.members[3].overrides, expected);
   ASSERT_EQ(s.members[3].values.size(), 2u);
   EXPECT_EQ(s.members[3].values[0].first, "green_water.h0");
@@ -58,9 +67,10 @@ values = ["none"]
   EXPECT_EQ(s.members[0].name, "16");
   EXPECT_EQ(s.members[1].name, "64");
   EXPECT_EQ(s.members[2].name, "none");
-  EXPECT_EQ(s.members[1].overrides[0], "green_water.resolution=64");
-  EXPECT_EQ(s.members[1].overrides[1], "time.step=1e-4");
-  EXPECT_EQ(s.members[2].overrides[0], "green_water.protection.type='none'");  // TOML literal
+  // overrides[0] is the member's description.
+  EXPECT_EQ(s.members[1].overrides[1], "green_water.resolution=64");
+  EXPECT_EQ(s.members[1].overrides[2], "time.step=1e-4");
+  EXPECT_EQ(s.members[2].overrides[1], "green_water.protection.type='none'");  // TOML literal
 }
 
 TEST(Study, MembersLoadAsTheBaseWithTheirOverrides) {
@@ -76,6 +86,54 @@ labels = ["c1"]
   EXPECT_EQ(c.name, "c1");
   ASSERT_TRUE(c.green_water.has_value());
   EXPECT_DOUBLE_EQ(c.green_water->h0, 0.171);
+}
+
+TEST(Study, EachMemberIsDescribedByItsOwnValuesUnlessTheStudySetsADescription) {
+  // The base case's description names the base's configuration; a member's says what the
+  // member is. A description the study file sets (study or matrix `set`) is the user's: it wins.
+  const Study s = parse(R"([[matrix]]
+[[matrix.axis]]
+key = "green_water.h0"
+values = [0.171]
+labels = ["c1"]
+[[matrix]]
+set = ["case.description='my \"own\" words'"]
+[[matrix.axis]]
+key = "green_water.h0"
+values = [0.3]
+labels = ["c4"]
+)");
+  const std::vector<CaseConfig> configs = loadMembers(s);
+  ASSERT_EQ(configs.size(), 2u);
+  EXPECT_EQ(configs[0].description, "study s, member c1: green_water.h0=0.171");
+  EXPECT_EQ(configs[1].description, "my \"own\" words");
+}
+
+TEST(Study, AMemberFolderOfAnotherDescriptionIsTheSameCase) {
+  // Folders run before members had their own description hold the base's: still complete.
+  // A changed physical key is still a different case.
+  const fs::path out = fs::temp_directory_path() / "greenmps-test-study-description";
+  const Study s = parse("output = \"" + out.string() + R"("
+[[matrix]]
+[[matrix.axis]]
+key = "green_water.h0"
+values = [0.171]
+labels = ["c1"]
+)");
+  ASSERT_EQ(s.output, out);
+  const std::vector<CaseConfig> configs = loadMembers(s);
+  const fs::path dir = memberFolder(s, s.members[0]);
+  fs::remove_all(s.output);
+  fs::create_directories(dir);
+  CaseConfig old = configs[0];
+  old.description = "Green water C4, no protection, h1/l0 = 32";
+  std::ofstream(dir / "case.toml") << caseToToml(old);
+  std::ofstream(dir / "provenance.json") << R"({"status": "completed"})";
+  EXPECT_EQ(memberState(s, s.members[0], configs[0]), MemberState::complete);
+  old.time.end = 1.0;
+  std::ofstream(dir / "case.toml") << caseToToml(old);
+  EXPECT_EQ(memberState(s, s.members[0], configs[0]), MemberState::changed);
+  fs::remove_all(s.output);
 }
 
 TEST(Study, SelectionByGlob) {
