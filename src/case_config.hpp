@@ -147,13 +147,23 @@ struct OutputConfig {
   bool log_every_step = true;
 };
 
+/// The paper's gratings have 45° slats (SPEC §3) but it does not say which way they lean.
+/// Both values below are 45° slats, inclined one way or the other. Horizontal: 135, the slats
+/// rising towards the sea, which turn the run-up passing between them back to sea; with the
+/// mirror image (45) none of the paper's three C1 horizontal-grating findings is reproduced,
+/// with 135 all three are (studies/slats.toml, docs/study/README.md "The sense of the slats").
+/// Vertical: 45, the slats rising towards the sea as well.
+inline constexpr double kSlatAngleHorizontal = 135.0;  // [deg]
+inline constexpr double kSlatAngleVertical = 45.0;     // [deg]
+
 /// [green_water] (SPEC §3): see green_water.hpp for what it expands into.
 struct GreenWaterProtection {
   std::string type = "none";    // "none" | "solid" | "grating"
   std::string orientation;      // "vertical" | "horizontal" (required unless type = none)
   double length = 0.0;          // lb [m]
   double thickness = 0.006;     // tb [m]
-  double slat_angle = 45.0;     // [deg], counter-clockwise from the plate's axis
+  double slat_angle = 0.0;      // [deg], counter-clockwise from the plate's axis (default:
+                                // kSlatAngleHorizontal / kSlatAngleVertical)
   double slat_pitch = 0.0;      // normal distance between slat centre lines [m] (default tb)
   double slat_thickness = 0.0;  // [m] (default tb/3)
   std::string file;             // where [green_water.protection] is, for the refusal

@@ -187,7 +187,8 @@ void readProtection(const TableReader& gw, GreenWaterConfig& g) {
                (vertical ? " (the deck between the bow and a0)" : " (green_water.deck_height)"));
   }
   if (p.type != "grating") return;
-  p.slat_angle = r.number("slat_angle", p.slat_angle, in(0.0, 180.0, "()"));
+  p.slat_angle = r.number("slat_angle", vertical ? kSlatAngleVertical : kSlatAngleHorizontal,
+                          in(0.0, 180.0, "()"));
   p.slat_pitch = r.number("slat_pitch", p.thickness, greaterThan(0.0));
   Range t_range = in(0.0, p.slat_pitch, "()");
   t_range.hi_name = "green_water.protection.slat_pitch";

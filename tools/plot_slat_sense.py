@@ -4,7 +4,8 @@
   plot_slat_sense.py GREENMPS [--out FILE.png] [--work DIR]
 
 Runs `GREENMPS check` on cases/green-water/c1-grating-{horizontal,vertical}-040.toml with
-green_water.protection.slat_angle = 45 (the default) and 135 (studies/slats.toml), and draws
+green_water.protection.slat_angle = 45 and 135 (the defaults: 135 horizontal, 45 vertical;
+studies/slats.toml ran the other sense), and draws
 the initial particles near the bow edge, one panel per case: what `slat_angle` changes.
 Run it with Debian's /usr/bin/python3 (python3-vtk9, python3-numpy, python3-matplotlib).
 """
@@ -30,6 +31,7 @@ PANELS = [  # (orientation, angle, what it does to the water passing between the
     ("vertical", 45, "flow through turned down onto the deck"),
     ("vertical", 135, "flow through turned up, over the deck"),
 ]
+DEFAULT = {"horizontal": 135, "vertical": 45}  # src/case_config.hpp, kSlatAngle*
 STYLE = [(2, "dummy", "#b0b0b0"), (1, "wall", "#202020"), (0, "fluid", "#1f6fd1")]
 
 
@@ -66,7 +68,7 @@ def main():
             for code, name, colour in STYLE:
                 sel = near & (kind == code)
                 ax.scatter(xy[sel, 0], xy[sel, 1], s=6, c=colour, label=name, linewidths=0)
-            default = " (default)" if angle == 45 else ""
+            default = " (default)" if angle == DEFAULT[orientation] else ""
             ax.set_title(f"{orientation}, slat_angle = {angle}{default}: {what}", fontsize=10)
             ax.set_xlim(box[0], box[1])
             ax.set_ylim(box[2], box[3])

@@ -231,13 +231,19 @@ def collect(dirs):
     return unique, studies
 
 
+# The default slat_angle per orientation (src/case_config.hpp, kSlatAngleHorizontal and
+# kSlatAngleVertical): the sense of the paper's 45-degree slats taken as its geometry.
+SLAT_ANGLE = {"horizontal": 135.0, "vertical": 45.0}
+
+
 def geometry_variant(protection):
     """How a grating differs from the paper's member of its configuration, in words ("" when
-    it does not): a slat angle other than 45 degrees (the sense of the slats,
-    studies/slats.toml), or a slat pitch or thickness other than the defaults tb and tb/3."""
+    it does not): a slat angle other than the default of its orientation (the sense of the
+    slats, SLAT_ANGLE), or a slat pitch or thickness other than the defaults tb and tb/3."""
     parts = []
+    # Provenance files written before the key was recorded: 45 was then every grating's.
     angle = protection.get("slat_angle", 45.0)
-    if abs(angle - 45.0) > 1e-9:
+    if abs(angle - SLAT_ANGLE.get(protection.get("orientation"), 45.0)) > 1e-9:
         parts.append(f"slats {angle:g}°")
     tb = protection.get("thickness", 0.006)
     pitch = protection.get("slat_pitch", tb)

@@ -7,6 +7,7 @@ integrals of a step sampled every 1 ms carry at most half a sample of the step (
 """
 import json
 import os
+import re
 import sys
 import tempfile
 import unittest
@@ -317,7 +318,7 @@ class Variants(unittest.TestCase):
         folder = os.path.join(root, name)
         os.makedirs(folder)
         prot = {"type": "grating", "orientation": "horizontal", "length": 0.04,
-                "thickness": 0.006, "slat_angle": 45.0, "slat_pitch": 0.006,
+                "thickness": 0.006, "slat_angle": 135.0, "slat_pitch": 0.006,
                 "slat_thickness": 0.006 / 3.0}
         prot.update(protection)
         with open(os.path.join(folder, "provenance.json"), "w") as f:
@@ -328,11 +329,11 @@ class Variants(unittest.TestCase):
     def test_mirrored_slats_are_a_variant(self):
         with tempfile.TemporaryDirectory() as root:
             paper = self.member(root, "c1-grating-horizontal-040")
-            mirrored = self.member(root, "mirrored", slat_angle=135.0)
+            mirrored = self.member(root, "mirrored", slat_angle=45.0)
             finer = self.member(root, "pitch", slat_pitch=0.008)
             self.assertEqual(paper.variant, "")
             self.assertEqual(paper.label, "grating horizontal 0.040 m")
-            self.assertEqual(mirrored.label, "grating horizontal 0.040 m, slats 135°")
+            self.assertEqual(mirrored.label, "grating horizontal 0.040 m, slats 45°")
             self.assertIn("slat pitch 8 mm", finer.variant)
             # The same configuration (event, type, orientation, length) ...
             self.assertEqual(paper.config, mirrored.config)
@@ -341,6 +342,30 @@ class Variants(unittest.TestCase):
             self.assertIs(best[paper.config], paper)
             # and a variant alone leaves the configuration without one.
             self.assertEqual(report.primary_runs([mirrored]), {})
+
+    def test_the_paper_sense_of_the_slats_depends_on_the_orientation(self):
+        # The defaults of src/case_config.hpp: 135 horizontal, 45 vertical. A provenance file
+        # without the key is of a build whose every grating had 45.
+        with tempfile.TemporaryDirectory() as root:
+            vertical = self.member(root, "v45", orientation="vertical", slat_angle=45.0)
+            vertical_mirrored = self.member(root, "v135", orientation="vertical", slat_angle=135.0)
+            self.assertEqual(vertical.variant, "")
+            self.assertEqual(vertical_mirrored.variant, "slats 135°")
+            old = self.member(root, "old", slat_angle=45.0)
+            self.assertEqual(old.variant, "slats 45°")
+        self.assertEqual(report.geometry_variant({"orientation": "horizontal"}), "slats 45°")
+        self.assertEqual(report.geometry_variant({"orientation": "vertical"}), "")
+
+    def test_the_defaults_are_the_solvers(self):
+        header = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "src",
+                              "case_config.hpp")
+        with open(header) as f:
+            text = f.read()
+        for orientation, name in (("horizontal", "kSlatAngleHorizontal"),
+                                  ("vertical", "kSlatAngleVertical")):
+            m = re.search(name + r"\s*=\s*([0-9.]+)", text)
+            self.assertIsNotNone(m, name)
+            self.assertEqual(report.SLAT_ANGLE[orientation], float(m.group(1)))
 
 
 if __name__ == "__main__":

@@ -231,6 +231,37 @@ TEST(GreenWater, EveryProtectionBuildsWithBothFacesWetted) {
   }
 }
 
+// The sign of the slope of a slat polygon's long axis: the covariance of its vertices.
+double slatSlopeSign(const Shape& slat) {
+  double mx = 0.0, my = 0.0;
+  for (const auto& p : slat.points) mx += p[0], my += p[1];
+  mx /= static_cast<double>(slat.points.size());
+  my /= static_cast<double>(slat.points.size());
+  double cxy = 0.0;
+  for (const auto& p : slat.points) cxy += (p[0] - mx) * (p[1] - my);
+  return cxy > 0.0 ? 1.0 : -1.0;
+}
+
+TEST(GreenWater, SlatsRiseTowardsTheSeaByDefaultInBothOrientations) {
+  // kSlatAngleHorizontal = 135 and kSlatAngleVertical = 45 (the paper's 45° slats, their sense
+  // an assumption: docs/case-format.md). The sea is at -x: a slat rising towards it has
+  // dy/dx < 0. slat_angle = 45 on a horizontal grating is the mirror image, rising towards
+  // the deck.
+  for (const char* orientation : {"horizontal", "vertical"}) {
+    const CaseConfig c =
+        loadCaseFromString(gwCase(0.171, 85, protection("grating", orientation, 0.04)), "c.toml");
+    const double expected = std::string(orientation) == "horizontal" ? 135.0 : 45.0;
+    EXPECT_EQ(c.green_water->protection.slat_angle, expected) << orientation;
+    const Body& grating = bodyNamed(c, "protection");
+    ASSERT_GE(grating.shapes.size(), 4u) << orientation;
+    for (const Shape& slat : grating.shapes) EXPECT_EQ(slatSlopeSign(slat), -1.0) << orientation;
+  }
+  const CaseConfig mirrored = loadCaseFromString(
+      gwCase(0.171, 85, protection("grating", "horizontal", 0.04) + "slat_angle = 45\n"), "c.toml");
+  for (const Shape& slat : bodyNamed(mirrored, "protection").shapes)
+    EXPECT_EQ(slatSlopeSign(slat), 1.0);
+}
+
 TEST(GreenWater, RefusesAnUnresolvableGrating) {
   const std::string text = gwCase(0.3, 32, protection("grating", "vertical", 0.04));
   try {
