@@ -212,10 +212,6 @@ Study loadStudyFromString(const std::string& text, const std::string& source_nam
     for (std::size_t n = 0; n < count; ++n) {
       StudyMember member;
       member.line = m.line();
-      // First, so that a description the study file sets itself wins.
-      member.overrides = {"case.description=" + tomlString("")};
-      member.overrides.insert(member.overrides.end(), study_set.begin(), study_set.end());
-      member.overrides.insert(member.overrides.end(), matrix_set.begin(), matrix_set.end());
       // First axis outermost: index digits from the last axis.
       std::vector<std::size_t> pick(axes.size());
       std::size_t rest = n;
@@ -227,21 +223,22 @@ Study loadStudyFromString(const std::string& text, const std::string& source_nam
         const Axis& axis = axes[a];
         if (a) member.name += '-';
         member.name += axis.labels[pick[a]];
-        for (std::size_t k = 0; k < axis.keys.size(); ++k) {
-          const std::string& v = axis.values[pick[a]][k];
-          member.overrides.push_back(axis.keys[k] + "=" + v);
-          member.values.emplace_back(axis.keys[k], v);
-        }
+        for (std::size_t k = 0; k < axis.keys.size(); ++k)
+          member.values.emplace_back(axis.keys[k], axis.values[pick[a]][k]);
       }
-      member.overrides.push_back("case.name=\"" + member.name + "\"");
-      // The base case's description would name the base's configuration ("no protection,
-      // h1/l0 = 32"), not the member's.
+      // The member's own description first (the base case's names the base's configuration,
+      // "no protection, h1/l0 = 32"), so that one the study file sets itself wins; then the
+      // study's and the matrix's sets, the axis values and the name.
       std::string what;
       for (const auto& [key, value] : member.values)
         what += (what.empty() ? "" : ", ") + key + "=" + value;
-      member.overrides.front() =
-          "case.description=" + tomlString("study " + study.name + ", member " + member.name +
-                                           (what.empty() ? "" : ": " + what));
+      member.overrides = {"case.description=" +
+                          tomlString("study " + study.name + ", member " + member.name +
+                                     (what.empty() ? "" : ": " + what))};
+      member.overrides.insert(member.overrides.end(), study_set.begin(), study_set.end());
+      member.overrides.insert(member.overrides.end(), matrix_set.begin(), matrix_set.end());
+      for (const auto& [key, value] : member.values) member.overrides.push_back(key + "=" + value);
+      member.overrides.push_back("case.name=\"" + member.name + "\"");
       if (const auto it = names.find(member.name); it != names.end()) {
         m.failHere("member name \"" + member.name + "\" is produced twice (first by the " +
                    "[[matrix]] at line " + std::to_string(it->second) +
