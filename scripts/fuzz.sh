@@ -23,12 +23,21 @@ flags=(-std=c++20 -O1 -g -DNDEBUG -fno-omit-frame-pointer
 sources=(src/case_loader.cpp src/toml_reader.cpp src/case_writer.cpp src/green_water.cpp
          tests/fuzz/fuzz_case_loader.cpp)
 objects=()
+pids=()
 for s in "${sources[@]}"; do
   o="$dir/obj/$(basename "${s%.cpp}").o"
   if [ ! -f "$o" ] || [ "$s" -nt "$o" ] || [ -n "$(find src -name '*.hpp' -newer "$o")" ]; then
-    "$cxx" "${flags[@]}" -c "$s" -o "$o"
+    "$cxx" "${flags[@]}" -c "$s" -o "$o" &  # compiled side by side, one per core
+    pids+=($!)
+    if [ ${#pids[@]} -ge "$(nproc)" ]; then
+      wait "${pids[0]}"
+      pids=("${pids[@]:1}")
+    fi
   fi
   objects+=("$o")
+done
+for p in "${pids[@]}"; do
+  wait "$p"
 done
 "$cxx" -fsanitize=fuzzer,address,undefined "${objects[@]}" -o "$dir/fuzz_case_loader"
 cp cases/*.toml cases/green-water/*.toml tests/bad-cases/*.toml "$dir/corpus/"
