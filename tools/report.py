@@ -13,6 +13,9 @@ study folder, else ./report):
   convergence.csv/.md         I_p per resolution beside the paper's Table 3 (when the runs hold
                               one configuration at several resolutions)
   fig3_wave_deck.png ... fig7_volume.png, table3_convergence.png
+  site_KEY.csv, fig_site_KEY.png
+                              per site key that differs between runs (the deck height, say):
+                              the derived quantities against it (site_sensitivity)
   report.md                   all of it, with the figures
 
 Definitions (t_p, t_0, t_f) are in tools/report_metrics.py and docs/guide.md. Runs that are not
@@ -123,8 +126,9 @@ class Run:
         # The site (deck, tank, probes) where it is not SPEC §3's: such a run is a variant
         # of its configuration, compared only with an unprotected run of the same site.
         self.site = site_variant(gw)
-        parts = [self.site, geometry_variant(prot) if self.protection == "grating" else ""]
-        self.variant = "; ".join(p for p in parts if p)
+        self.site_values = {k: gw.get(k, v) for k, v in SITE_DEFAULTS.items()}
+        self.geometry = geometry_variant(prot) if self.protection == "grating" else ""
+        self.variant = "; ".join(p for p in (self.site, self.geometry) if p)
         self.resolution = gw.get("resolution")
         if self.resolution is not None:
             self.resolution = int(round(self.resolution))
@@ -147,11 +151,15 @@ class Run:
         return (self.event, self.protection, self.orientation, self.length)
 
     @property
-    def label(self):
+    def config_label(self):
+        """The configuration in words, without the variant ("solid vertical 0.040 m")."""
         if self.protection == "none":
-            return f"no protection, {self.variant}" if self.variant else "no protection"
-        text = f"{self.protection} {self.orientation} {self.length:.3f} m"
-        return f"{text}, {self.variant}" if self.variant else text
+            return "no protection"
+        return f"{self.protection} {self.orientation} {self.length:.3f} m"
+
+    @property
+    def label(self):
+        return f"{self.config_label}, {self.variant}" if self.variant else self.config_label
 
     @property
     def under_resolved(self):
@@ -245,6 +253,14 @@ SLAT_ANGLE = {"horizontal": 135.0, "vertical": 45.0}
 SITE_DEFAULTS = {"h1": 0.120, "tank_length": 1.0, "tank_height": 0.45, "reservoir_length": 0.30,
                  "structure_x": 0.80, "deck_height": 0.150, "b0": 0.18, "a0_height": 0.15,
                  "a0_thickness": 0.02, "wp0_x": 0.70, "c0_height": 0.01}
+
+
+def deck_as_built(deck_height, l0):
+    """Where the deck's surface is in the particles (src/geometry.cpp: particles on the nodes
+    (j + 1/2) l0, the structure holding those below deck_height): deck_height rounded to a
+    multiple of l0. At h1/l0 = 16 the decks 0.125 and 0.130 m are both built at 0.1275 m
+    (GreenWater.TheDeckIsBuiltOnTheNearestLatticeLine checks the builder against it)."""
+    return l0 * math.ceil(deck_height / l0 - 0.5 - 1e-9)
 
 
 def site_variant(green_water):
@@ -737,6 +753,91 @@ def convergence(runs):
     return header, rows, by_res
 
 
+SITE_QUANTITIES = [("Ip", "I_p at c0 [N s/m2]"), ("IF_wall", "I_F on a0 [N s/m]"),
+                   ("deck_peak_smooth", f"peak deck Fy, {rm.SMOOTH_WINDOW * 1e3:g} ms mean [N/m]"),
+                   ("Vm", "V_m [m2]")]
+
+
+def site_sensitivity(runs):
+    """How the derived quantities move with each site key that differs between the complete
+    runs (the deck height, say): [(key, lines)], a line per configuration, resolution, time
+    step and rest of the site with runs at two or more values of the key, as
+    (label, {value: run}). A grating variant and a jittered run (an ensemble member) make no
+    line: one changes the geometry, the other is one draw of a spread. At a value met twice
+    the run nearest the paper's step counts (step_rank). [] when no site key differs."""
+    pool = sorted((r for r in runs if r.complete and not r.geometry and not r.jitter),
+                  key=step_rank)
+    result = []
+    for key in sorted(SITE_DEFAULTS):
+        if len({r.site_values[key] for r in pool}) < 2:
+            continue
+        groups = {}
+        for r in pool:
+            t = r.case.get("time", {})
+            step = (r.dt, t.get("courant_action"), t.get("courant_max"))
+            rest = tuple(sorted((k, v) for k, v in r.site_values.items() if k != key))
+            label = f"{r.event} {r.config_label}, h1/l0 = {r.resolution}"
+            group = groups.setdefault((r.config, r.resolution, step, rest), (label, {}))
+            group[1].setdefault(r.site_values[key], r)
+        lines = [(label, dict(sorted(by.items()))) for label, by in groups.values()
+                 if len(by) >= 2]
+        if lines:
+            result.append((key, sorted(lines)))
+    return result
+
+
+def site_rows(key, lines):
+    """The table of one site key: a row per run of each line, with the paper's I_p (Table 3,
+    C4 without protection, of the SPEC §3 site) beside C4's unprotected lines."""
+    built = key == "deck_height"
+    header = ["line", f"{key} [m]", *(["as built [m]"] if built else []),
+              *[name for _, name in SITE_QUANTITIES], "paper I_p [N s/m2]", "run"]
+    rows = []
+    for label, by in lines:
+        for value, r in by.items():
+            paper = (PAPER_TABLE3.get(r.resolution, {}).get("Ip")
+                     if r.event == "C4" and r.protection == "none" else None)
+            rows.append([label, value, *([f"{deck_as_built(value, r.l0):.6g}"] if built else []),
+                         *[getattr(r, attr) for attr, _ in SITE_QUANTITIES], paper, r.name])
+    return header, rows
+
+
+def plot_site(out, key, lines, plt):
+    """fig_site_KEY.png: each derived quantity against the key, a line per configuration;
+    the SPEC §3 value dotted, the paper's I_p of C4 without protection dashed."""
+    fig, axes = plt.subplots(2, 2, figsize=(9, 6.5))
+    for k, (label, by) in enumerate(lines):
+        colour = f"C{k % 10}"
+        runs = list(by.values())
+        event_c1 = runs[0].event == "C1"
+        for ax, (attr, name) in zip(axes.flat, SITE_QUANTITIES):
+            pts = [(deck_as_built(v, r.l0) if key == "deck_height" else v, getattr(r, attr))
+                   for v, r in by.items() if getattr(r, attr) is not None]
+            if pts:
+                ax.plot([v for v, _ in pts], [y for _, y in pts], color=colour,
+                        ls="--" if event_c1 else "-", marker="o", ms=3, lw=0.9, label=label)
+            ax.set_ylabel(name)
+        paper = PAPER_TABLE3.get(runs[0].resolution, {}).get("Ip")
+        if runs[0].event == "C4" and runs[0].protection == "none" and paper:
+            axes.flat[0].axhline(paper, color=colour, ls=(0, (4, 3)), lw=0.7,
+                                 label=f"paper, h1/l0 = {runs[0].resolution}")
+    for ax in axes.flat:
+        ax.axvline(SITE_DEFAULTS[key], color="0.6", lw=0.7, ls=":")
+        ax.annotate("SPEC §3", (SITE_DEFAULTS[key], 1.0), xycoords=("data", "axes fraction"),
+                    fontsize=6, rotation=90, va="top", ha="right", color="0.4")
+        ax.set_xlabel(f"{key}, as built (the nearest multiple of l0) [m]" if key == "deck_height"
+                      else f"{key} [m]")
+        ax.grid(alpha=0.3)
+    axes.flat[0].legend(fontsize=6)
+    axes.flat[1].legend(fontsize=6)
+    fig.suptitle(f"Sensitivity to {key} (lines dashed: C1)", fontsize=9)
+    fig.tight_layout()
+    fname = f"fig_site_{key}.png"
+    fig.savefig(os.path.join(out, fname), dpi=130)
+    plt.close(fig)
+    return fname
+
+
 def plots(out, best, refs, conv, plt):
     figs = []
 
@@ -959,6 +1060,15 @@ def main():
         with open(os.path.join(out, "convergence.md"), "w") as f:
             f.write(conv_md)
     figures = plots(out, best, refs, conv, plt)
+    site_md = []
+    for key, lines in site_sensitivity(runs):
+        sh, srows = site_rows(key, lines)
+        write_csv(os.path.join(out, f"site_{key}.csv"), sh, srows)
+        fname = plot_site(out, key, lines, plt)
+        site_md += [f"### {key}", "", md_table(sh, srows),
+                    f"![Sensitivity to {key}]({fname})", "",
+                    f"*Sensitivity to {key}: the derived quantities against it, a line per "
+                    "configuration and resolution; dotted, SPEC §3's value.*", ""]
 
     complete = sum(1 for r in runs if r.complete)
     lines = ["# greenmps study report", ""]
@@ -1010,6 +1120,14 @@ def main():
                   ens_red_md]
     if conv_md:
         lines += ["## Convergence (paper Table 3)", "", conv_md]
+    if site_md:
+        lines += ["## Site sensitivity", "",
+                  "Runs that differ from each other in one site key alone (SPEC §3's geometry "
+                  "and probes: the deck height, the tank, c0 ...; the same configuration, "
+                  "resolution and time step): how each derived quantity moves with it. The "
+                  "paper's I_p (Table 3, SPEC §3's site) is beside C4 without protection. A "
+                  "reduction on a site other than SPEC §3's is in the derived table, against "
+                  "the unprotected run of the same site.", "", *site_md]
     lines += ["## Figures", ""]
     for fname, caption in figures:
         lines += [f"![{caption}]({fname})", "", f"*{caption}*", ""]

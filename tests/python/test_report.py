@@ -510,5 +510,64 @@ class Variants(unittest.TestCase):
             self.assertEqual(report.SLAT_ANGLE[orientation], float(m.group(1)))
 
 
+
+class SiteSensitivity(unittest.TestCase):
+    """report.site_sensitivity: runs that differ in one site key alone, as lines."""
+
+    class FakeRun:
+        def __init__(self, name, deck=0.15, event="C4", resolution=32, dt=2e-4, jitter=0.0,
+                     geometry="", c0=0.01, ip=700.0, complete=True):
+            self.name, self.event, self.resolution, self.dt = name, event, resolution, dt
+            self.complete, self.jitter, self.geometry = complete, jitter, geometry
+            self.l0 = 0.12 / resolution
+            self.protection, self.orientation, self.length = "none", "", None
+            self.config = (event, "none", "", None)
+            self.config_label = "no protection"
+            self.case = {"time": {"step": dt}}
+            self.site_values = dict(report.SITE_DEFAULTS, deck_height=deck, c0_height=c0)
+            self.Ip, self.IF_wall, self.deck_peak_smooth, self.Vm = ip, 40.0, 200.0, 0.01
+
+    def test_deck_as_built_is_the_nearest_multiple_of_l0(self):
+        # The same hand-worked cases as GreenWater.TheDeckIsBuiltOnTheNearestLatticeLine
+        # (tests/unit/test_green_water.cpp), which checks the builder itself.
+        for resolution, deck, built in ((16, 0.125, 0.1275), (16, 0.130, 0.1275),
+                                        (16, 0.150, 0.150), (32, 0.125, 0.12375),
+                                        (32, 0.130, 0.13125), (64, 0.125, 0.125625)):
+            self.assertAlmostEqual(report.deck_as_built(deck, 0.12 / resolution), built,
+                                   places=12, msg=(resolution, deck))
+
+    def test_lines_of_one_key(self):
+        a, b, c = (self.FakeRun("a", 0.15, ip=700.0), self.FakeRun("b", 0.12, ip=960.0),
+                   self.FakeRun("c", 0.13, ip=850.0))
+        lonely = self.FakeRun("lonely", 0.12, resolution=16)      # one deck at 16: no line
+        other_step = self.FakeRun("step", 0.14, dt=1e-4)          # another step: no line
+        seeded = self.FakeRun("seeded", 0.14, jitter=1e-6)        # an ensemble member
+        slats = self.FakeRun("slats", 0.14, geometry="slats 45°")  # a grating variant
+        failed = self.FakeRun("failed", 0.14, complete=False)
+        result = report.site_sensitivity([a, b, c, lonely, other_step, seeded, slats, failed])
+        self.assertEqual(len(result), 1)
+        key, lines = result[0]
+        self.assertEqual(key, "deck_height")
+        self.assertEqual(len(lines), 1)
+        label, by = lines[0]
+        self.assertEqual(label, "C4 no protection, h1/l0 = 32")
+        self.assertEqual(list(by.items()), [(0.12, b), (0.13, c), (0.15, a)])
+        header, rows = report.site_rows(key, lines)
+        self.assertEqual(header[:3], ["line", "deck_height [m]", "as built [m]"])
+        self.assertEqual([r[2] for r in rows], ["0.12", "0.13125", "0.15"])
+        self.assertEqual([r[3] for r in rows], [960.0, 850.0, 700.0])
+        self.assertEqual(rows[0][-2:], [916, "b"])      # the paper's Table 3 at h1/l0 = 32
+
+    def test_a_second_key_splits_the_lines(self):
+        # c0 moved on one of the low decks: that run is on a line of its own for the deck
+        # (another c0) and pairs with the run at the same deck for c0.
+        runs = [self.FakeRun("a", 0.15), self.FakeRun("b", 0.12),
+                self.FakeRun("b-c0", 0.12, c0=0.005)]
+        result = dict(report.site_sensitivity(runs))
+        self.assertEqual(sorted(result), ["c0_height", "deck_height"])
+        self.assertEqual([list(by) for _, by in result["deck_height"]], [[0.12, 0.15]])
+        self.assertEqual([list(by) for _, by in result["c0_height"]], [[0.005, 0.01]])
+        self.assertEqual(report.site_sensitivity([self.FakeRun("a"), self.FakeRun("b")]), [])
+
 if __name__ == "__main__":
     unittest.main()

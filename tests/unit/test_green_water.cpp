@@ -3,6 +3,7 @@
 // overlaps), the probe set, and the refusal of geometry the resolution cannot represent.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -303,6 +304,32 @@ TEST(GreenWater, RefusesAnUnresolvableGrating) {
     EXPECT_EQ(e.message(),
               "solid protection thickness 6.0 mm is 0.8 l0 at l0 = 7.5 mm; at least 1 l0 is "
               "needed (spacing <= 6.0 mm, i.e. resolution >= 20)");
+  }
+}
+
+TEST(GreenWater, TheDeckIsBuiltOnTheNearestLatticeLine) {
+  // Particles sit on the nodes (j + 1/2) l0 and the structure holds the nodes below
+  // deck_height, so its wetted top row ends at the lattice line l0 * ceil(deck/l0 - 1/2):
+  // deck_height rounded to a multiple of l0. Worked by hand (l0 = h1 / resolution):
+  // 16 (7.5 mm): 0.125 -> 17 l0 = 0.1275, 0.130 -> 17 l0 as well (one geometry), 0.150 ->
+  // 20 l0; 32 (3.75 mm): 0.125 -> 33 l0 = 0.12375, 0.130 -> 35 l0 = 0.13125; 64: 0.125 ->
+  // 67 l0 = 0.125625. tools/report.py (deck_as_built) states the same rule.
+  const struct {
+    int resolution;
+    double deck, surface;
+  } cases[] = {{16, 0.125, 0.1275},  {16, 0.130, 0.1275},  {16, 0.150, 0.150},
+               {32, 0.125, 0.12375}, {32, 0.130, 0.13125}, {64, 0.125, 0.125625}};
+  for (const auto& k : cases) {
+    const CaseConfig c = loadCaseFromString(
+        gwCase(0.3, k.resolution, "deck_height = " + std::to_string(k.deck) + "\n"), "c.toml");
+    int structure = -1;
+    bodyNamed(c, "structure", &structure);
+    const Particles<2> p = buildParticles(c);
+    double top = -1.0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.body[i] == structure && p.kind[i] == Kind::wall) top = std::max(top, p.position[i][1]);
+    const double l0 = c.particles.spacing;
+    EXPECT_NEAR(top + 0.5 * l0, k.surface, 1e-12) << k.resolution << " " << k.deck;
   }
 }
 
