@@ -1,6 +1,7 @@
 // greenmps command line: run and check a case (SPEC §7).
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -129,6 +130,22 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
   }
   std::printf("bodies: %zu  fluids: %zu  probes: %zu\n", config.bodies.size(), config.fluids.size(),
               config.probes.size());
+  if (config.green_water) {
+    // The deck on the lattice (docs/case-format.md): said when it moves, since the probes at
+    // c0, b0 and R0 follow the nominal height.
+    const double nominal = config.green_water->deck_height;
+    double built = nominal;
+    for (std::size_t b = 0; b < config.bodies.size(); ++b)
+      if (config.bodies[b].name == "structure")
+        built = greenmps::builtTop(p, static_cast<int>(b), l0);
+    if (std::abs(built - nominal) > 1e-9 * l0)
+      std::printf(
+          "deck: built at %.6g m, the lattice line nearest green_water.deck_height = "
+          "%.6g m (l0 = %.6g m); the probes c0, b0 and R0 stay at the nominal height\n",
+          built, nominal, l0);
+    else
+      std::printf("deck: built at %.6g m (green_water.deck_height, on the lattice)\n", built);
+  }
   const double bytes = static_cast<double>(c.total) * greenmps::kBytesPerParticle +
                        e.lattice_nodes * greenmps::kBytesPerLatticeNode;
   const double particle_steps = static_cast<double>(c.total) * e.steps;

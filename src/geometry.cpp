@@ -62,6 +62,13 @@ void jitterFluid(Particles<2>& p, double amplitude, int seed) {
   }
 }
 
+double builtTop(const Particles<2>& p, int body, double l0) {
+  double top = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.body[i] == body && p.kind[i] == Kind::wall) top = std::max(top, p.position[i][1]);
+  return std::isfinite(top) ? top + 0.5 * l0 : std::numeric_limits<double>::quiet_NaN();
+}
+
 bool shapeContains(const Shape& s, double x, double y, double l0, int layers) {
   if (s.kind == "box") return x > s.min[0] && x < s.max[0] && y > s.min[1] && y < s.max[1];
   if (s.kind == "polygon") return polygonContains(s.points, x, y);

@@ -31,6 +31,11 @@ Particles<2> buildParticles(const CaseConfig& config);
 /// seed gives the same particles on any platform, another seed another ensemble member.
 void jitterFluid(Particles<2>& p, double amplitude, int seed);
 
+/// The top face of body `body` as built: its highest wall particle + l0/2, which is the
+/// shape's top rounded to the nearest multiple of l0 (a deck at 0.125 m is built at 0.1275 m
+/// with l0 = 7.5 mm). NaN when the body has no wall particle.
+double builtTop(const Particles<2>& p, int body, double l0);
+
 /// True if point (x, y) is inside the shape (tank: inside its walls, up to max.y, within
 /// `layers` l0 of the interior).
 bool shapeContains(const Shape& shape, double x, double y, double l0, int layers);

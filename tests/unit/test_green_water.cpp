@@ -330,6 +330,7 @@ TEST(GreenWater, TheDeckIsBuiltOnTheNearestLatticeLine) {
       if (p.body[i] == structure && p.kind[i] == Kind::wall) top = std::max(top, p.position[i][1]);
     const double l0 = c.particles.spacing;
     EXPECT_NEAR(top + 0.5 * l0, k.surface, 1e-12) << k.resolution << " " << k.deck;
+    EXPECT_NEAR(builtTop(p, structure, l0), k.surface, 1e-12);  // what `greenmps check` prints
   }
 }
 
