@@ -228,10 +228,19 @@ Study loadStudyFromString(const std::string& text, const std::string& source_nam
       }
       // The member's own description first (the base case's names the base's configuration,
       // "no protection, h1/l0 = 32"), so that one the study file sets itself wins; then the
-      // study's and the matrix's sets, the axis values and the name.
+      // study's and the matrix's sets, the axis values and the name. The description names
+      // the axis values and then the sets (the member's whole difference from the base; a
+      // set description is left out of it). memberState ignores descriptions, so folders
+      // written before a description changed stay complete.
       std::string what;
       for (const auto& [key, value] : member.values)
         what += (what.empty() ? "" : ", ") + key + "=" + value;
+      std::string sets;
+      for (const auto* list : {&study_set, &matrix_set})
+        for (const auto& o : *list)
+          if (o.rfind("case.description=", 0) != 0) sets += (sets.empty() ? "" : ", ") + o;
+      if (!sets.empty())
+        what += (what.empty() ? "with " : " (with ") + sets + (what.empty() ? "" : ")");
       member.overrides = {"case.description=" +
                           tomlString("study " + study.name + ", member " + member.name +
                                      (what.empty() ? "" : ": " + what))};

@@ -40,7 +40,7 @@ values = [0.04, 0.075]
   EXPECT_EQ(s.members[3].name, "c4-0p075");
   const std::vector<std::string> expected = {
       "case.description=\"study s, member c4-0p075: green_water.h0=0.3, "
-      "green_water.protection.length=0.075\"",
+      "green_water.protection.length=0.075 (with time.end=0.5, green_water.resolution=16)\"",
       "time.end=0.5",
       "green_water.resolution=16",
       "green_water.h0=0.3",
@@ -107,6 +107,17 @@ labels = ["c4"]
   ASSERT_EQ(configs.size(), 2u);
   EXPECT_EQ(configs[0].description, "study s, member c1: green_water.h0=0.171");
   EXPECT_EQ(configs[1].description, "my \"own\" words");
+  // A matrix's sets are part of what the member is: named after its axis values.
+  const Study t = parse(R"([[matrix]]
+set = ["green_water.deck_height=0.125", "time.courant_action='adapt'"]
+[[matrix.axis]]
+key = "green_water.h0"
+values = [0.3]
+labels = ["c4"]
+)");
+  EXPECT_EQ(loadMembers(t)[0].description,
+            "study s, member c4: green_water.h0=0.3 (with green_water.deck_height=0.125, "
+            "time.courant_action='adapt')");
 }
 
 TEST(Study, AMemberFolderOfAnotherDescriptionIsTheSameCase) {
