@@ -138,7 +138,9 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
     for (std::size_t b = 0; b < config.bodies.size(); ++b)
       if (config.bodies[b].name == "structure")
         built = greenmps::builtTop(p, static_cast<int>(b), l0);
-    if (std::abs(built - nominal) > 1e-9 * l0)
+    if (!std::isfinite(built))
+      std::printf("deck: no wall particle on the structure at this resolution\n");
+    else if (std::abs(built - nominal) > 1e-9 * l0)
       std::printf(
           "deck: built at %.6g m, the lattice line nearest green_water.deck_height = "
           "%.6g m (l0 = %.6g m); the probes c0, b0 and R0 stay at the nominal height\n",
