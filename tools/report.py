@@ -371,7 +371,8 @@ class References:
     c1-none-085), else with the event's shown reference, and the derived table notes the
     mismatch. The shown reference of an event (Fig. 3, the "no protection" lines, the C4/C1
     deck ratio) is the unprotected run at the resolution most of the event's protected
-    members ran at (ties: the finer), so the figures compare like with like where most runs are.
+    members ran at (ties: the finer), so the figures compare like with like where most runs are;
+    on a site other than SPEC §3's, most of that site's protected runs.
     A fixed-step run is preferred to a Courant-adapted one at the same resolution (step_rank).
     """
 
@@ -383,8 +384,12 @@ class References:
             self.by_resolution.setdefault((r.event, r.site, r.resolution), r)
         self.shown = {}
         for event, site in sorted({(e, s) for e, s, _ in self.by_resolution}):
+            # SPEC's site counts the members findings are judged on (best); another site,
+            # which has none there, its own complete protected runs.
+            members = best.values() if site == "" else [r for r in runs if r.complete
+                                                         and r.site == site]
             count = {}
-            for r in best.values():
+            for r in members:
                 if r.event == event and r.protection != "none":
                     count[r.resolution] = count.get(r.resolution, 0) + 1
             pick = max((res for e, s, res in self.by_resolution if (e, s) == (event, site)),

@@ -362,6 +362,15 @@ class ReferenceChoice(unittest.TestCase):
         self.assertIsNone(refs.of(solid_other))       # no unprotected run on its deck
         self.assertIs(refs.of_event("C4"), none)      # figures and the deck ratio: SPEC's site
         self.assertIsNone(report.References([none_low], {}).of_event("C4"))
+        # On the low deck, a plate at 64 without an unprotected run at 64 is compared with
+        # the low deck's run at the resolution most of its plates ran at (32), not the finer.
+        none_low16 = self.FakeRun("C4", "none", 16, site=deck)
+        none_low85 = self.FakeRun("C4", "none", 85, site=deck)
+        low = [self.FakeRun("C4", "solid", 32, site=deck) for _ in range(2)]
+        solid_low64 = self.FakeRun("C4", "solid", 64, site=deck)
+        refs = report.References([none_low16, none_low, none_low85, solid_low64] + low, {})
+        self.assertIs(refs.of(solid_low64), none_low)
+        self.assertIs(refs.of(low[0]), none_low)
 
 
 class ConvergenceTable(unittest.TestCase):
