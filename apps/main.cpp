@@ -104,6 +104,39 @@ std::string plotGeometry(const std::filesystem::path& dir) {
   return (dir / "geometry.png").string();
 }
 
+/// The deck and the protection as the lattice builds them (docs/case-format.md): each face
+/// on the nearest lattice line. Said beside the nominal sizes, since the probes at c0, b0 and
+/// R0 follow the nominal deck height.
+void printBuiltGreenWater(const greenmps::CaseConfig& config, const greenmps::Particles<2>& p) {
+  const greenmps::GreenWaterConfig& g = *config.green_water;
+  const double l0 = config.particles.spacing;
+  auto bounds = [&](const std::string& name) {
+    for (std::size_t b = 0; b < config.bodies.size(); ++b)
+      if (config.bodies[b].name == name) return greenmps::builtBounds(p, static_cast<int>(b), l0);
+    const double nan = std::nan("");
+    return greenmps::BuiltBounds{{nan, nan}, {nan, nan}};
+  };
+  const greenmps::BuiltBounds structure = bounds("structure");
+  const double deck = structure.max[1];
+  if (std::abs(deck - g.deck_height) > 1e-9 * l0)
+    std::printf(
+        "deck: built at %.6g m, the lattice line nearest green_water.deck_height = %.6g m "
+        "(l0 = %.6g m); the probes c0, b0 and R0 stay at the nominal height\n",
+        deck, g.deck_height, l0);
+  else
+    std::printf("deck: built at %.6g m (green_water.deck_height, on the lattice)\n", deck);
+  const greenmps::GreenWaterProtection& q = g.protection;
+  if (q.type == "none") return;
+  const greenmps::BuiltBounds b = bounds("protection");
+  const bool vertical = q.orientation == "vertical";
+  const double lb = vertical ? b.max[1] - deck : structure.min[0] - b.min[0];
+  const double tb = vertical ? b.max[0] - b.min[0] : b.max[1] - b.min[1];
+  std::printf(
+      "protection: built lb = %.6g m, tb = %.6g m (length %.6g m, thickness %.6g m, "
+      "each face on the nearest lattice line)\n",
+      lb, tb, q.length, q.thickness);
+}
+
 int checkVerb(const std::string& case_path, const std::vector<std::string>& overrides,
               const std::string& out, const MemoryGuard& guard) {
   const greenmps::CaseConfig config = greenmps::loadCase(case_path, overrides);
@@ -130,24 +163,7 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
   }
   std::printf("bodies: %zu  fluids: %zu  probes: %zu\n", config.bodies.size(), config.fluids.size(),
               config.probes.size());
-  if (config.green_water) {
-    // The deck on the lattice (docs/case-format.md): said when it moves, since the probes at
-    // c0, b0 and R0 follow the nominal height.
-    const double nominal = config.green_water->deck_height;
-    double built = nominal;
-    for (std::size_t b = 0; b < config.bodies.size(); ++b)
-      if (config.bodies[b].name == "structure")
-        built = greenmps::builtTop(p, static_cast<int>(b), l0);
-    if (!std::isfinite(built))
-      std::printf("deck: no wall particle on the structure at this resolution\n");
-    else if (std::abs(built - nominal) > 1e-9 * l0)
-      std::printf(
-          "deck: built at %.6g m, the lattice line nearest green_water.deck_height = "
-          "%.6g m (l0 = %.6g m); the probes c0, b0 and R0 stay at the nominal height\n",
-          built, nominal, l0);
-    else
-      std::printf("deck: built at %.6g m (green_water.deck_height, on the lattice)\n", built);
-  }
+  if (config.green_water) printBuiltGreenWater(config, p);
   const double bytes = static_cast<double>(c.total) * greenmps::kBytesPerParticle +
                        e.lattice_nodes * greenmps::kBytesPerLatticeNode;
   const double particle_steps = static_cast<double>(c.total) * e.steps;

@@ -62,11 +62,21 @@ void jitterFluid(Particles<2>& p, double amplitude, int seed) {
   }
 }
 
-double builtTop(const Particles<2>& p, int body, double l0) {
-  double top = -std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < p.size(); ++i)
-    if (p.body[i] == body && p.kind[i] == Kind::wall) top = std::max(top, p.position[i][1]);
-  return std::isfinite(top) ? top + 0.5 * l0 : std::numeric_limits<double>::quiet_NaN();
+BuiltBounds builtBounds(const Particles<2>& p, int body, double l0) {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  BuiltBounds b{{inf, inf}, {-inf, -inf}};
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.body[i] != body || p.kind[i] == Kind::fluid) continue;
+    for (int d = 0; d < 2; ++d) {
+      b.min[d] = std::min(b.min[d], p.position[i][d] - 0.5 * l0);
+      b.max[d] = std::max(b.max[d], p.position[i][d] + 0.5 * l0);
+    }
+  }
+  if (!std::isfinite(b.min[0])) {
+    constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+    b = {{nan, nan}, {nan, nan}};
+  }
+  return b;
 }
 
 bool shapeContains(const Shape& s, double x, double y, double l0, int layers) {

@@ -31,10 +31,13 @@ Particles<2> buildParticles(const CaseConfig& config);
 /// seed gives the same particles on any platform, another seed another ensemble member.
 void jitterFluid(Particles<2>& p, double amplitude, int seed);
 
-/// The top face of body `body` as built: its highest wall particle + l0/2, which is the
-/// shape's top rounded to the nearest multiple of l0 (a deck at 0.125 m is built at 0.1275 m
-/// with l0 = 7.5 mm). NaN when the body has no wall particle.
-double builtTop(const Particles<2>& p, int body, double l0);
+/// The box body `body` fills as built: the bounds of its wall and dummy particles widened by
+/// l0/2, i.e. each face of its shapes on the nearest lattice line (a deck at 0.125 m is built
+/// at 0.1275 m with l0 = 7.5 mm). NaN bounds when the body has no particle.
+struct BuiltBounds {
+  Point2 min, max;
+};
+BuiltBounds builtBounds(const Particles<2>& p, int body, double l0);
 
 /// True if point (x, y) is inside the shape (tank: inside its walls, up to max.y, within
 /// `layers` l0 of the interior).

@@ -330,8 +330,29 @@ TEST(GreenWater, TheDeckIsBuiltOnTheNearestLatticeLine) {
       if (p.body[i] == structure && p.kind[i] == Kind::wall) top = std::max(top, p.position[i][1]);
     const double l0 = c.particles.spacing;
     EXPECT_NEAR(top + 0.5 * l0, k.surface, 1e-12) << k.resolution << " " << k.deck;
-    EXPECT_NEAR(builtTop(p, structure, l0), k.surface, 1e-12);  // what `greenmps check` prints
+    EXPECT_NEAR(builtBounds(p, structure, l0).max[1], k.surface, 1e-12);  // `check` prints it
   }
+}
+
+TEST(GreenWater, TheProtectionIsBuiltFaceByFaceOnTheLattice) {
+  // The solid horizontal plate [0.76, 0.80] x [0.144, 0.150] at h1/l0 = 32 (l0 = 3.75 mm):
+  // its left face 0.76 = 202.67 l0 goes to 203 l0 = 0.76125, the structure's front face
+  // 0.80 = 213.33 l0 to 213 l0 = 0.79875 (so lb as built is 10 l0 = 0.0375 m), its bottom
+  // 0.144 = 38.4 l0 to 38 l0 = 0.1425 and its top, the deck, 0.150 = 40 l0 stays (tb as
+  // built 2 l0 = 7.5 mm). What `greenmps check` prints as "protection: built lb = ...".
+  const CaseConfig c =
+      loadCaseFromString(gwCase(0.3, 32, protection("solid", "horizontal", 0.040)), "c.toml");
+  int plate = -1, structure = -1;
+  bodyNamed(c, "protection", &plate);
+  bodyNamed(c, "structure", &structure);
+  const Particles<2> p = buildParticles(c);
+  const double l0 = c.particles.spacing;
+  const BuiltBounds b = builtBounds(p, plate, l0);
+  EXPECT_NEAR(b.min[0], 0.76125, 1e-12);
+  EXPECT_NEAR(b.max[0], 0.79875, 1e-12);
+  EXPECT_NEAR(b.min[1], 0.1425, 1e-12);
+  EXPECT_NEAR(b.max[1], 0.150, 1e-12);
+  EXPECT_NEAR(builtBounds(p, structure, l0).min[0], 0.79875, 1e-12);
 }
 
 TEST(GreenWater, ResolutionAndSpacing) {
