@@ -802,7 +802,8 @@ def site_rows(key, lines):
         for value, r in by.items():
             paper = (PAPER_TABLE3.get(r.resolution, {}).get("Ip")
                      if r.event == "C4" and r.protection == "none" else None)
-            rows.append([label, value, *([f"{deck_as_built(value, r.l0):.6g}"] if built else []),
+            as_built = f"{deck_as_built(value, r.l0):.6g}" if r.l0 else "–"
+            rows.append([label, value, *([as_built] if built else []),
                          *[getattr(r, attr) for attr, _ in SITE_QUANTITIES], paper, r.name])
     return header, rows
 
@@ -816,8 +817,8 @@ def plot_site(out, key, lines, plt):
         runs = list(by.values())
         event_c1 = runs[0].event == "C1"
         for ax, (attr, name) in zip(axes.flat, SITE_QUANTITIES):
-            pts = [(deck_as_built(v, r.l0) if key == "deck_height" else v, getattr(r, attr))
-                   for v, r in by.items() if getattr(r, attr) is not None]
+            pts = [(deck_as_built(v, r.l0) if key == "deck_height" and r.l0 else v,
+                    getattr(r, attr)) for v, r in by.items() if getattr(r, attr) is not None]
             if pts:
                 ax.plot([v for v, _ in pts], [y for _, y in pts], color=colour,
                         ls="--" if event_c1 else "-", marker="o", ms=3, lw=0.9, label=label)

@@ -566,6 +566,8 @@ class SiteSensitivity(unittest.TestCase):
         self.assertEqual([r[2] for r in rows], ["0.12", "0.13125", "0.15"])
         self.assertEqual([r[3] for r in rows], [960.0, 850.0, 700.0])
         self.assertEqual(rows[0][-2:], [916, "b"])      # the paper's Table 3 at h1/l0 = 32
+        b.l0 = None                                     # a record without its case.toml
+        self.assertEqual(report.site_rows(key, lines)[1][0][2], "–")
 
     def test_a_second_key_splits_the_lines(self):
         # c0 moved on one of the low decks: that run is on a line of its own for the deck
