@@ -782,12 +782,16 @@ def site_sensitivity(runs):
             step = (r.dt, t.get("courant_action"), t.get("courant_max"))
             rest = tuple(sorted((k, v) for k, v in r.site_values.items() if k != key))
             label = f"{r.event} {r.config_label}, h1/l0 = {r.resolution}"
+            if t.get("courant_action") == "adapt":
+                label += f", Δt ≤ {r.dt:g} s at C ≤ {t.get('courant_max'):g}"
+            other = site_variant({k: v for k, v in rest})
+            label += f", {other}" if other else ""
             group = groups.setdefault((r.config, r.resolution, step, rest), (label, {}))
             group[1].setdefault(r.site_values[key], r)
         lines = [(label, dict(sorted(by.items()))) for label, by in groups.values()
                  if len(by) >= 2]
         if lines:
-            result.append((key, sorted(lines)))
+            result.append((key, sorted(lines, key=lambda line: line[0])))
     return result
 
 

@@ -580,5 +580,17 @@ class SiteSensitivity(unittest.TestCase):
         self.assertEqual([list(by) for _, by in result["c0_height"]], [[0.005, 0.01]])
         self.assertEqual(report.site_sensitivity([self.FakeRun("a"), self.FakeRun("b")]), [])
 
+    def test_lines_of_one_configuration_at_two_steps_are_told_apart(self):
+        runs = [self.FakeRun("fixed-150"), self.FakeRun("fixed-120", 0.12),
+                self.FakeRun("adapt-150", dt=1e-4), self.FakeRun("adapt-120", 0.12, dt=1e-4)]
+        for r in runs[2:]:
+            r.case = {"time": {"step": 1e-4, "courant_action": "adapt", "courant_max": 0.2}}
+        (key, lines), = report.site_sensitivity(runs)
+        self.assertEqual([label for label, _ in lines],
+                         ["C4 no protection, h1/l0 = 32",
+                          "C4 no protection, h1/l0 = 32, Δt ≤ 0.0001 s at C ≤ 0.2"])
+        self.assertEqual([sorted(r.name for r in by.values()) for _, by in lines],
+                         [["fixed-120", "fixed-150"], ["adapt-120", "adapt-150"]])
+
 if __name__ == "__main__":
     unittest.main()
