@@ -118,6 +118,10 @@ void printBuiltGreenWater(const greenmps::CaseConfig& config, const greenmps::Pa
   };
   const greenmps::BuiltBounds structure = bounds("structure");
   const double deck = structure.max[1];
+  if (!std::isfinite(deck)) {
+    std::printf("deck: no particle on the structure at this resolution\n");
+    return;
+  }
   if (std::abs(deck - g.deck_height) > 1e-9 * l0)
     std::printf(
         "deck: built at %.6g m, the lattice line nearest green_water.deck_height = %.6g m "

@@ -239,8 +239,7 @@ Study loadStudyFromString(const std::string& text, const std::string& source_nam
       for (const auto* list : {&study_set, &matrix_set})
         for (const auto& o : *list)
           if (o.rfind("case.description=", 0) != 0) sets += (sets.empty() ? "" : ", ") + o;
-      if (!sets.empty())
-        what += (what.empty() ? "with " : " (with ") + sets + (what.empty() ? "" : ")");
+      if (!sets.empty()) what = what.empty() ? "with " + sets : what + " (with " + sets + ")";
       member.overrides = {"case.description=" +
                           tomlString("study " + study.name + ", member " + member.name +
                                      (what.empty() ? "" : ": " + what))};
