@@ -778,13 +778,12 @@ def site_sensitivity(runs):
             continue
         groups = {}
         for r in pool:
-            t = r.case.get("time", {})
-            step = (r.dt, t.get("courant_action"), t.get("courant_max"))
+            step = step_label(r)
             rest = tuple(sorted((k, v) for k, v in r.site_values.items() if k != key))
             label = f"{r.event} {r.config_label}, h1/l0 = {r.resolution}"
-            if t.get("courant_action") == "adapt":
-                label += f", Δt ≤ {r.dt:g} s at C ≤ {t.get('courant_max'):g}"
-            other = site_variant({k: v for k, v in rest})
+            if isinstance(step, str):  # Courant-adapted
+                label += f" (Δt [ms]: {step})"
+            other = site_variant(dict(rest))
             label += f", {other}" if other else ""
             group = groups.setdefault((r.config, r.resolution, step, rest), (label, {}))
             group[1].setdefault(r.site_values[key], r)

@@ -588,7 +588,7 @@ class SiteSensitivity(unittest.TestCase):
         (key, lines), = report.site_sensitivity(runs)
         self.assertEqual([label for label, _ in lines],
                          ["C4 no protection, h1/l0 = 32",
-                          "C4 no protection, h1/l0 = 32, Δt ≤ 0.0001 s at C ≤ 0.2"])
+                          "C4 no protection, h1/l0 = 32 (Δt [ms]: 0.1, adapted to C ≤ 0.2)"])
         self.assertEqual([sorted(r.name for r in by.values()) for _, by in lines],
                          [["fixed-120", "fixed-150"], ["adapt-120", "adapt-150"]])
 
