@@ -306,7 +306,10 @@ def primary_runs(runs):
     for r in runs:
         if not r.complete or r.variant:
             continue
-        if r.config not in best or (r.resolution or 0) > (best[r.config].resolution or 0):
+        # The finest; at one resolution, the step nearest the paper's (step_rank).
+        if r.config not in best or ((-(r.resolution or 0), step_rank(r))
+                                    < (-(best[r.config].resolution or 0),
+                                       step_rank(best[r.config]))):
             best[r.config] = r
     return best
 
@@ -353,15 +356,27 @@ def wall_time(prov):
 
 
 def step_rank(run):
-    """Sort key that puts the run closest to the paper's fixed step first.
+    """Sort key that puts the run closest to the paper's step first.
 
-    A fixed-step run first; then Courant-adapted ones by their limit, the largest first
-    (C <= 0.2 keeps the paper's step everywhere but at an impact; C <= 0.1 shortens more).
+    First by how far the step is from the paper's Table 3 step at the run's h1/l0,
+    |ln(Δt / Δt_paper)| (0 at a resolution the table does not have); then a fixed-step run
+    before a Courant-adapted one, and adapted ones by their limit, the largest first
+    (C <= 0.2 keeps the step everywhere but at an impact; C <= 0.1 shortens more).
     """
+    paper = PAPER_TABLE3.get(run.resolution, {}).get("dt_ms")
+    distance = round(abs(math.log(run.dt * 1e3 / paper)), 9) if paper and run.dt else 0.0
     t = run.case.get("time", {})
     if t.get("courant_action") != "adapt":
-        return (0, 0.0)
-    return (1, -float(t.get("courant_max", 0.2)))
+        return (distance, 0, 0.0)
+    return (distance, 1, -float(t.get("courant_max", 0.2)))
+
+
+def step_key(run):
+    """The time step as set: (Δt, adapted?, Courant limit where adapted). Two runs with the
+    same key took the same steps wherever their flows were alike."""
+    t = run.case.get("time", {})
+    adapt = t.get("courant_action") == "adapt"
+    return (run.dt, adapt, float(t.get("courant_max", 0.2)) if adapt else None)
 
 
 def step_label(run):
@@ -384,15 +399,18 @@ class References:
     deck ratio) is the unprotected run at the resolution most of the event's protected
     members ran at (ties: the finer), so the figures compare like with like where most runs are;
     on a site other than SPEC §3's, most of that site's protected runs.
-    A fixed-step run is preferred to a Courant-adapted one at the same resolution (step_rank).
+    At one resolution a member is compared with the unprotected run of its own time step
+    where there is one, else with the one nearest the paper's step (step_rank), noted.
     """
 
     def __init__(self, runs, best):
         self.by_resolution = {}
+        self.by_step = {}
         ordered = sorted((r for r in runs if r.complete and r.protection == "none"),
                          key=step_rank)
         for r in ordered:
             self.by_resolution.setdefault((r.event, r.site, r.resolution), r)
+            self.by_step.setdefault((r.event, r.site, r.resolution, step_key(r)), r)
         self.shown = {}
         for event, site in sorted({(e, s) for e, s, _ in self.by_resolution}):
             # SPEC's site counts the members findings are judged on (best); another site,
@@ -408,10 +426,12 @@ class References:
             self.shown[(event, site)] = self.by_resolution[(event, site, pick)]
 
     def of(self, run):
-        """The reference of a member: same event and site, same resolution where complete;
-        None when no unprotected run of its site is complete (another site's would compare
-        two decks, not a protection)."""
-        return (self.by_resolution.get((run.event, run.site, run.resolution))
+        """The reference of a member: same event and site, same resolution and time step
+        where complete, else the same resolution at the step nearest the paper's; None when
+        no unprotected run of its site is complete (another site's would compare two decks,
+        not a protection)."""
+        return (self.by_step.get((run.event, run.site, run.resolution, step_key(run)))
+                or self.by_resolution.get((run.event, run.site, run.resolution))
                 or self.shown.get((run.event, run.site)))
 
     def of_event(self, event):
@@ -420,16 +440,21 @@ class References:
 
     @staticmethod
     def mismatch(run, ref):
-        """'reference at h1/l0 = N' when the reference ran at another resolution, else ''."""
-        if run is None or ref is None or ref.resolution == run.resolution:
+        """'reference at h1/l0 = N' when the reference ran at another resolution, 'reference
+        at Δt [ms] = …' when at another time step, else ''."""
+        if run is None or ref is None:
             return ""
-        return f"reference at h1/l0 = {ref.resolution}"
+        if ref.resolution != run.resolution:
+            return f"reference at h1/l0 = {ref.resolution}"
+        if step_key(ref) != step_key(run):
+            return f"reference at Δt [ms] = {fmt(step_label(ref))}"
+        return ""
 
 
 def derived_rows(runs, refs):
-    header = ["run", "event", "protection", "lb [m]", "h1/l0", "status", "I_p [N s/m2]",
-              "t_p [s]", "t_f [s]", "I_F wall [N s/m]", "|I_F| protection [N s/m]",
-              "V_m [m2]", "t_0 [s]", "peak deck Fy [N/m]",
+    header = ["run", "event", "protection", "lb [m]", "h1/l0", "Δt [ms]", "status",
+              "I_p [N s/m2]", "t_p [s]", "t_f [s]", "I_F wall [N s/m]",
+              "|I_F| protection [N s/m]", "V_m [m2]", "t_0 [s]", "peak deck Fy [N/m]",
               f"peak deck Fy, {rm.SMOOTH_WINDOW * 1e3:g} ms mean [N/m]", "wall reduction [%]",
               "volume reduction [%]", "note"]
     rows = []
@@ -450,8 +475,9 @@ def derived_rows(runs, refs):
         if not r.complete:
             note.append(f"not in the numbers: {r.status}")
         rows.append([r.name, r.event, r.label if r.is_green_water else "?",
-                     r.length, r.resolution, r.status, r.Ip, r.tp, r.t_f, r.IF_wall, r.IF_prot,
-                     r.Vm, r.t0, r.deck_peak, r.deck_peak_smooth, red_wall, red_vol,
+                     r.length, r.resolution, r.dt * 1e3 if r.dt else None, r.status, r.Ip,
+                     r.tp, r.t_f, r.IF_wall, r.IF_prot, r.Vm, r.t0, r.deck_peak,
+                     r.deck_peak_smooth, red_wall, red_vol,
                      "; ".join(note)])
     return header, rows
 

@@ -302,13 +302,17 @@ class ReferenceChoice(unittest.TestCase):
     """Which unprotected run a member is compared with (report.References)."""
 
     class FakeRun:
-        def __init__(self, event, protection, resolution, adapt=False, complete=True, site=""):
+        def __init__(self, event, protection, resolution, adapt=False, complete=True, site="",
+                     dt=None):
             self.event, self.protection, self.resolution = event, protection, resolution
             self.site = site
             self.orientation = "vertical" if protection != "none" else ""
             self.length = 0.04 if protection != "none" else None
             self.complete = complete
+            self.dt = dt
             self.case = {"time": {"courant_action": "adapt"}} if adapt else {}
+            if dt is not None:
+                self.case.setdefault("time", {})["step"] = dt
 
     def test_same_resolution_first_then_the_shown_one(self):
         none32, none85 = self.FakeRun("C1", "none", 32), self.FakeRun("C1", "none", 85)
@@ -346,6 +350,38 @@ class ReferenceChoice(unittest.TestCase):
         refs = report.References([c01, c02], {})
         self.assertIs(refs.by_resolution[("C4", "", 64)], c02)
 
+    def test_a_member_is_compared_with_the_reference_of_its_own_step(self):
+        # h1/l0 = 64, where the paper's step is 0.1 ms (Table 3): the unprotected runs at
+        # 0.1 and 0.05 ms, both adapted to C <= 0.2, and a fixed 0.05 ms one.
+        ref100 = self.FakeRun("C4", "none", 64, adapt=True, dt=1e-4)
+        ref050 = self.FakeRun("C4", "none", 64, adapt=True, dt=5e-5)
+        fixed050 = self.FakeRun("C4", "none", 64, dt=5e-5)
+        # The paper's step first, whatever the order given and though the other is fixed;
+        # at one step a fixed run before an adapted one.
+        self.assertEqual(sorted([fixed050, ref050, ref100], key=report.step_rank),
+                         [ref100, fixed050, ref050])
+        # Halving and doubling the paper's step are as far from it.
+        half = self.FakeRun("C4", "none", 64, dt=5e-5)
+        double = self.FakeRun("C4", "none", 64, dt=2e-4)
+        self.assertEqual(report.step_rank(half), report.step_rank(double))
+        plate100 = self.FakeRun("C4", "solid", 64, adapt=True, dt=1e-4)
+        plate050 = self.FakeRun("C4", "solid", 64, adapt=True, dt=5e-5)
+        plate025 = self.FakeRun("C4", "solid", 64, adapt=True, dt=2.5e-5)
+        runs = [ref050, fixed050, ref100, plate100, plate050, plate025]
+        refs = report.References(runs, {})
+        self.assertIs(refs.of_event("C4"), ref100)   # the figures: the paper's step
+        self.assertIs(refs.of(plate100), ref100)
+        self.assertIs(refs.of(plate050), ref050)     # adapted as it was, not the fixed one
+        self.assertEqual(refs.mismatch(plate050, refs.of(plate050)), "")
+        # No reference at 0.025 ms: the one nearest the paper's step, and the table says so.
+        self.assertIs(refs.of(plate025), ref100)
+        self.assertEqual(refs.mismatch(plate025, ref100),
+                         "reference at Δt [ms] = 0.1, adapted to C ≤ 0.2")
+        # The member a finding is judged on: the finest, then the paper's step.
+        plate100.config = plate050.config = ("C4", "solid", "vertical", 0.04)
+        plate100.variant = plate050.variant = ""
+        self.assertIs(report.primary_runs([plate050, plate100])[plate100.config], plate100)
+
     def test_a_site_variant_is_compared_with_its_own_site(self):
         # A deck 30 mm lower changes the unprotected loads by tens of percent
         # (docs/study/history.md, "The deck height"): a plate on it is compared with the
@@ -382,6 +418,7 @@ class TfSensitivity(unittest.TestCase):
             self.orientation = "horizontal" if protection != "none" else ""
             self.length = 0.04 if protection != "none" else None
             self.complete, self.site, self.variant, self.case = True, "", variant, {}
+            self.dt = None
             self.label = f"{protection} {self.orientation}".strip()
             self.t = times(2.0)
             self.fx = [force(x) for x in self.t]
