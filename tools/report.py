@@ -16,6 +16,9 @@ study folder, else ./report):
   site_KEY.csv, fig_site_KEY.png
                               per site key that differs between runs (the deck height, say):
                               the derived quantities against it (site_sensitivity)
+  timestep.csv, fig_timestep.png
+                              runs that differ in time.step alone: the derived quantities and
+                              the wall reduction against Δt (step_sensitivity)
   report.md                   all of it, with the figures
 
 Definitions (t_p, t_0, t_f) are in tools/report_metrics.py and docs/guide.md. Runs that are not
@@ -869,6 +872,94 @@ def site_sensitivity(runs):
     return result
 
 
+def step_sensitivity(runs):
+    """How the derived quantities move with the time step: [(label, {Δt: run})], a line per
+    configuration, resolution, site and Courant setting with complete runs at two or more
+    values of `time.step`, the largest step first. A grating variant and a jittered run make no
+    line (as in site_sensitivity); of two runs at one step the first given counts."""
+    groups = {}
+    for r in runs:
+        if not r.complete or r.geometry or r.jitter or not r.dt:
+            continue
+        t = r.case.get("time", {})
+        action = t.get("courant_action", "warn")
+        limit = float(t.get("courant_max", 0.2))
+        label = f"{r.event} {r.config_label}, h1/l0 = {r.resolution}"
+        if action == "adapt":
+            label += f", shortened where C > {limit:g}"
+        label += f", {r.site}" if r.site else ""
+        key = (r.config, r.resolution, tuple(sorted(r.site_values.items())), action, limit)
+        groups.setdefault(key, (label, {}))[1].setdefault(r.dt, r)
+    return sorted((label, dict(sorted(by.items(), reverse=True)))
+                  for label, by in groups.values() if len(by) >= 2)
+
+
+STEP_QUANTITIES = [("Ip", "I_p at c0 [N s/m2]"), ("IF_wall", "I_F on a0 [N s/m]"),
+                   ("Vm", "V_m [m2]")]
+
+
+def step_rows(lines, refs):
+    """The time-step table: a row per run of each line, with the steps it took beside the
+    nominal end/Δt (more where the step was shortened) and, for a protection, its wall
+    reduction against its reference (References.of: the unprotected run of its own step where
+    there is one)."""
+    header = ["line", "Δt [ms]", "steps (end/Δt)", *[name for _, name in STEP_QUANTITIES],
+              "wall reduction [%]", "reference", "run"]
+    rows = []
+    for label, by in lines:
+        for dt, r in by.items():
+            nominal = round(r.end / dt) if r.end else None
+            steps = f"{r.prov.get('steps', '?')} ({nominal})"
+            ref = refs.of(r) if r.protection != "none" else None
+            reduction = rm.reduction(ref.IF_wall, r.IF_wall) if ref is not None else None
+            rows.append([label, dt * 1e3, steps, *[getattr(r, a) for a, _ in STEP_QUANTITIES],
+                         reduction, ref.name if ref is not None else "–", r.name])
+    return header, rows
+
+
+def plot_steps(out, lines, refs, plt):
+    """fig_timestep.png: I_p, I_F on a0, V_m and a protection's wall reduction against Δt,
+    a line per configuration (C1 dashed)."""
+    fig, axes = plt.subplots(2, 2, figsize=(9, 6.5))
+    panels = [*STEP_QUANTITIES, ("reduction", "wall reduction [%]")]
+    for k, (label, by) in enumerate(lines):
+        colour = f"C{k % 10}"
+        for ax, (attr, name) in zip(axes.flat, panels):
+            pts = []
+            for dt, r in by.items():
+                if attr == "reduction":
+                    ref = refs.of(r) if r.protection != "none" else None
+                    y = rm.reduction(ref.IF_wall, r.IF_wall) if ref is not None else None
+                else:
+                    y = getattr(r, attr)
+                if y is not None:
+                    pts.append((dt * 1e3, y))
+            if pts:
+                ax.plot([x for x, _ in pts], [y for _, y in pts], color=colour, marker="o",
+                        ms=3, lw=0.9, ls="--" if r.event == "C1" else "-", label=label)
+            ax.set_ylabel(name)
+    steps = sorted({dt * 1e3 for _, by in lines for dt in by})
+    papers = sorted({PAPER_TABLE3[r.resolution]["dt_ms"] for _, by in lines for r in by.values()
+                     if r.resolution in PAPER_TABLE3})
+    for ax in axes.flat:
+        for dt in papers:  # the paper's step at the lines' resolutions (Table 3)
+            ax.axvline(dt, color="0.6", lw=0.7, ls=":")
+            ax.annotate("paper", (dt, 1.0), xycoords=("data", "axes fraction"), fontsize=6,
+                        rotation=90, va="top", ha="right", color="0.4")
+        ax.set_xlim(0.0, max(steps + papers) * 1.1)  # from Δt = 0, the limit refined towards
+        ax.set_xticks(steps)
+        ax.set_xlabel("Δt [ms]")
+        ax.grid(alpha=0.3)
+    axes.flat[0].legend(fontsize=6)
+    fig.suptitle("Sensitivity to the time step (lines dashed: C1; dotted: the paper's step)",
+                 fontsize=9)
+    fig.tight_layout()
+    fname = "fig_timestep.png"
+    fig.savefig(os.path.join(out, fname), dpi=130)
+    plt.close(fig)
+    return fname
+
+
 def site_rows(key, lines):
     """The table of one site key: a row per run of each line, with the paper's I_p (Table 3,
     C4 without protection, of the SPEC §3 site) beside C4's unprotected lines."""
@@ -1160,6 +1251,16 @@ def main():
                     f"*Sensitivity to {key}: the derived quantities against it, a line per "
                     "configuration and resolution; dotted, SPEC §3's value.*", ""]
 
+    step_md = []
+    step_lines = step_sensitivity(runs)
+    if step_lines:
+        sh, srows = step_rows(step_lines, refs)
+        write_csv(os.path.join(out, "timestep.csv"), sh, srows)
+        fname = plot_steps(out, step_lines, refs, plt)
+        step_md = [md_table(sh, srows), f"![Sensitivity to the time step]({fname})", "",
+                   "*Sensitivity to the time step: the derived quantities and a protection's "
+                   "wall reduction against Δt, a line per configuration.*", ""]
+
     tf_md = []
     for event, th, trows in tf_sensitivity(runs, refs):
         write_csv(os.path.join(out, f"tf_sensitivity_{event}.csv"), th, trows)
@@ -1221,6 +1322,14 @@ def main():
                   "that a protection turns away at the impact may reach a0 later, so a "
                   "reduction that falls as t_f grows is a delay more than a removal.", "",
                   *tf_md]
+    if step_md:
+        lines += ["## Sensitivity to the time step", "",
+                  "Runs that differ from each other in `time.step` alone (the same "
+                  "configuration, h1/l0, site and Courant setting; no jittered run). A step "
+                  "count above end/Δt is the number of steps added where the Courant limit "
+                  "shortened the step. A protection's reduction is against the unprotected run "
+                  "of its own step where there is one (the reference column).", "",
+                  *step_md]
     if conv_md:
         lines += ["## Convergence (paper Table 3)", "", conv_md]
     if site_md:

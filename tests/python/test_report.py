@@ -681,5 +681,50 @@ class SiteSensitivity(unittest.TestCase):
         self.assertEqual([sorted(r.name for r in by.values()) for _, by in lines],
                          [["fixed-120", "fixed-150"], ["adapt-120", "adapt-150"]])
 
+class StepSensitivity(unittest.TestCase):
+    """report.step_sensitivity and step_rows: runs that differ in time.step alone."""
+
+    class FakeRun:
+        def __init__(self, name, dt, protection="none", adapt=True, jitter=0.0, wall=40.0,
+                     steps=None):
+            self.name, self.event, self.resolution, self.dt, self.end = name, "C4", 64, dt, 2.0
+            self.complete, self.jitter, self.geometry, self.site = True, jitter, "", ""
+            self.protection = protection
+            self.orientation = "horizontal" if protection != "none" else ""
+            self.length = 0.04 if protection != "none" else None
+            self.config = ("C4", protection, self.orientation, self.length)
+            self.config_label = ("no protection" if protection == "none"
+                                 else "solid horizontal 0.040 m")
+            self.case = {"time": {"step": dt, "courant_action": "adapt" if adapt else "warn",
+                                  "courant_max": 0.2}}
+            self.site_values = dict(report.SITE_DEFAULTS)
+            self.Ip, self.IF_wall, self.Vm = 700.0, wall, 0.01
+            self.prov = {"steps": steps if steps is not None else round(2.0 / dt)}
+
+    def test_lines_rows_and_reductions_at_each_step(self):
+        ref100 = self.FakeRun("ref100", 1e-4, wall=40.0, steps=20147)
+        ref050 = self.FakeRun("ref050", 5e-5, wall=36.0)
+        plate100 = self.FakeRun("plate100", 1e-4, "solid", wall=38.0)
+        plate050 = self.FakeRun("plate050", 5e-5, "solid", wall=35.28)
+        fixed = self.FakeRun("fixed", 5e-5, adapt=False)       # another Courant setting: alone
+        seeded = self.FakeRun("seeded", 2.5e-5, jitter=1e-6)   # an ensemble member: no point
+        runs = [ref100, ref050, plate100, plate050, fixed, seeded]
+        lines = report.step_sensitivity(runs)
+        self.assertEqual([label for label, _ in lines],
+                         ["C4 no protection, h1/l0 = 64, shortened where C > 0.2",
+                          "C4 solid horizontal 0.040 m, h1/l0 = 64, shortened where C > 0.2"])
+        self.assertEqual([list(by) for _, by in lines], [[1e-4, 5e-5], [1e-4, 5e-5]])
+        header, rows = report.step_rows(lines, report.References(runs, {}))
+        self.assertEqual(header[1:3], ["Δt [ms]", "steps (end/Δt)"])
+        self.assertEqual(rows[0][2], "20147 (20000)")           # 147 steps added by the limit
+        # By hand: (40 - 38)/40 = 5 %; (36 - 35.28)/36 = 2 %, each against its own step.
+        self.assertEqual([r[-2:] for r in rows[2:]],
+                         [["ref100", "plate100"], ["ref050", "plate050"]])
+        for row, want in zip(rows[2:], (5.0, 2.0)):
+            self.assertAlmostEqual(row[-3], want, places=9)   # float rounding only
+        self.assertIsNone(rows[0][-3])                           # no reduction of a reference
+        self.assertEqual(report.step_sensitivity([ref100, plate100, fixed]), [])
+
+
 if __name__ == "__main__":
     unittest.main()
