@@ -898,6 +898,16 @@ STEP_QUANTITIES = [("Ip", "I_p at c0 [N s/m2]"), ("IF_wall", "I_F on a0 [N s/m]"
                    ("Vm", "V_m [m2]")]
 
 
+def own_step_reduction(run, refs):
+    """A protection's wall reduction against its reference (References.of: the unprotected
+    run of its own step where there is one), with that reference; (None, None) for an
+    unprotected run or without a reference."""
+    ref = refs.of(run) if run.protection != "none" else None
+    if ref is None:
+        return None, None
+    return rm.reduction(ref.IF_wall, run.IF_wall), ref
+
+
 def step_rows(lines, refs):
     """The time-step table: a row per run of each line, with the steps it took beside the
     nominal end/Δt (more where the step was shortened) and, for a protection, its wall
@@ -910,8 +920,7 @@ def step_rows(lines, refs):
         for dt, r in by.items():
             nominal = round(r.end / dt) if r.end else None
             steps = f"{r.prov.get('steps', '?')} ({nominal})"
-            ref = refs.of(r) if r.protection != "none" else None
-            reduction = rm.reduction(ref.IF_wall, r.IF_wall) if ref is not None else None
+            reduction, ref = own_step_reduction(r, refs)
             rows.append([label, dt * 1e3, steps, *[getattr(r, a) for a, _ in STEP_QUANTITIES],
                          reduction, ref.name if ref is not None else "–", r.name])
     return header, rows
@@ -927,11 +936,7 @@ def plot_steps(out, lines, refs, plt):
         for ax, (attr, name) in zip(axes.flat, panels):
             pts = []
             for dt, r in by.items():
-                if attr == "reduction":
-                    ref = refs.of(r) if r.protection != "none" else None
-                    y = rm.reduction(ref.IF_wall, r.IF_wall) if ref is not None else None
-                else:
-                    y = getattr(r, attr)
+                y = own_step_reduction(r, refs)[0] if attr == "reduction" else getattr(r, attr)
                 if y is not None:
                     pts.append((dt * 1e3, y))
             if pts:
@@ -946,7 +951,7 @@ def plot_steps(out, lines, refs, plt):
             ax.axvline(dt, color="0.6", lw=0.7, ls=":")
             ax.annotate("paper", (dt, 1.0), xycoords=("data", "axes fraction"), fontsize=6,
                         rotation=90, va="top", ha="right", color="0.4")
-        ax.set_xlim(0.0, max(steps + papers) * 1.1)  # from Δt = 0, the limit refined towards
+        ax.set_xlim(0.0, max(steps + papers) * 1.1)  # from Δt = 0, where refining heads
         ax.set_xticks(steps)
         ax.set_xlabel("Δt [ms]")
         ax.grid(alpha=0.3)
