@@ -305,14 +305,14 @@ def primary_runs(runs):
     """Per configuration (event, protection, orientation, length): the finest complete run of
     the paper's geometry. A variant (a grating with its slats mirrored, say) is in the derived
     table under its own label, never the member a paper finding or figure is judged on."""
+    def rank(r):  # the finest; at one resolution, the step nearest the paper's
+        return (-(r.resolution or 0), step_rank(r))
+
     best = {}
     for r in runs:
         if not r.complete or r.variant:
             continue
-        # The finest; at one resolution, the step nearest the paper's (step_rank).
-        if r.config not in best or ((-(r.resolution or 0), step_rank(r))
-                                    < (-(best[r.config].resolution or 0),
-                                       step_rank(best[r.config]))):
+        if r.config not in best or rank(r) < rank(best[r.config]):
             best[r.config] = r
     return best
 
@@ -368,10 +368,8 @@ def step_rank(run):
     """
     paper = PAPER_TABLE3.get(run.resolution, {}).get("dt_ms")
     distance = round(abs(math.log(run.dt * 1e3 / paper)), 9) if paper and run.dt else 0.0
-    t = run.case.get("time", {})
-    if t.get("courant_action") != "adapt":
-        return (distance, 0, 0.0)
-    return (distance, 1, -float(t.get("courant_max", 0.2)))
+    _, adapt, limit = step_key(run)
+    return (distance, 1, -limit) if adapt else (distance, 0, 0.0)
 
 
 def step_key(run):
@@ -874,21 +872,20 @@ def site_sensitivity(runs):
 
 def step_sensitivity(runs):
     """How the derived quantities move with the time step: [(label, {Δt: run})], a line per
-    configuration, resolution, site and Courant setting with complete runs at two or more
-    values of `time.step`, the largest step first. A grating variant and a jittered run make no
-    line (as in site_sensitivity); of two runs at one step the first given counts."""
+    configuration, resolution, site and Courant setting (step_key but Δt) with complete runs
+    at two or more values of `time.step`, the largest step first. A grating variant and a
+    jittered run make no line (as in site_sensitivity); of two runs at one step the first
+    given counts."""
     groups = {}
     for r in runs:
         if not r.complete or r.geometry or r.jitter or not r.dt:
             continue
-        t = r.case.get("time", {})
-        action = t.get("courant_action", "warn")
-        limit = float(t.get("courant_max", 0.2))
+        _, adapt, limit = step_key(r)
         label = f"{r.event} {r.config_label}, h1/l0 = {r.resolution}"
-        if action == "adapt":
+        if adapt:
             label += f", shortened where C > {limit:g}"
         label += f", {r.site}" if r.site else ""
-        key = (r.config, r.resolution, tuple(sorted(r.site_values.items())), action, limit)
+        key = (r.config, r.resolution, tuple(sorted(r.site_values.items())), adapt, limit)
         groups.setdefault(key, (label, {}))[1].setdefault(r.dt, r)
     return sorted((label, dict(sorted(by.items(), reverse=True)))
                   for label, by in groups.values() if len(by) >= 2)
