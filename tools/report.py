@@ -728,6 +728,63 @@ def tf_sensitivity(runs, refs):
     return tables
 
 
+# Windows of C4's wall impulse, split at these times inside [0, t_f]: the first impact on a0
+# (water reaches it at t = 0.42-0.47 s), the main shipping while R0 holds its most water
+# (0.6-1.0 s), and the water left standing on the deck (docs/study/history.md, "Where C4's
+# wall impulse accrues"). C1's load on a0 is one event (0.9-1.2 s), so it has no windows.
+IMPULSE_WINDOWS = {"C4": (0.6, 1.0)}
+
+
+def quasi_static_impulse(t, v, b0, rho, g, t_from, t_to):
+    """∫ ρ g (V/b0)²/2 dt: the impulse on a0 of R0's water standing still at its mean depth
+    V/b0 (the hydrostatic force on a vertical wall, per unit width)."""
+    return rm.trapezoid(t, [0.5 * rho * g * (x / b0) ** 2 for x in v], t_from, t_to)
+
+
+def impulse_windows(runs, refs):
+    """Per event in IMPULSE_WINDOWS, each complete run's I_F on a0 and mean V in R0 over the
+    windows the edges cut [0, t_f] into, each protected run's reduction per window against its
+    reference (References.of), and the quasi-static impulse of the last window
+    (quasi_static_impulse, with the run's b0, density and gravity): [(event, header, rows)],
+    events without a run left out."""
+    tables = []
+    for event, edges in sorted(IMPULSE_WINDOWS.items()):
+        cuts = (0.0, *edges, rm.T_F[event])
+        windows = list(zip(cuts[:-1], cuts[1:]))
+        rows = []
+        for r in runs:
+            if not r.complete or r.event != event:
+                continue
+            t, f = r.column("wall_a0", "Fx [N/m]")
+            tv, v = r.column("volume_r0", "V [m^2]")
+            if not t or not tv:
+                continue
+            impulses = [rm.trapezoid(t, f, a, b) for a, b in windows]
+            volumes = [rm.trapezoid(tv, v, a, b) / (b - a) for a, b in windows]
+            ref = refs.of(r) if r.protection != "none" else None
+            if ref is not None:
+                tr, fr = ref.column("wall_a0", "Fx [N/m]")
+                reductions = [rm.reduction(rm.trapezoid(tr, fr, a, b), x)
+                              for (a, b), x in zip(windows, impulses)]
+            else:
+                reductions = [None] * len(windows)
+            physics = r.case.get("physics", {})
+            gravity = math.hypot(*physics.get("gravity", (0.0, -9.81)))
+            quasi = quasi_static_impulse(tv, v, r.site_values["b0"],
+                                         physics.get("density", 1000.0), gravity, *windows[-1])
+            rows.append([r.name, r.label, r.resolution, ref.name if ref else "–", *impulses,
+                         *reductions, *volumes, quasi])
+        if rows:
+            spans = [f"{a:g}–{b:g} s" for a, b in windows]
+            header = ["run", "protection", "h1/l0", "reference",
+                      *[f"I_F on a0, {w} [N s/m]" for w in spans],
+                      *[f"wall reduction, {w} [%]" for w in spans],
+                      *[f"V in R0, {w} [m2]" for w in spans],
+                      f"quasi-static I_F, {spans[-1]} [N s/m]"]
+            tables.append((event, header, rows))
+    return tables
+
+
 def ensemble_reductions(runs):
     """(header, rows) or None: per protected ensemble (complete runs that differ only in
     particles.jitter_seed) with an unprotected ensemble of the same event, site (reference_key),
@@ -1268,6 +1325,11 @@ def main():
         write_csv(os.path.join(out, f"tf_sensitivity_{event}.csv"), th, trows)
         tf_md += [f"### {event}", "", md_table(th, trows)]
 
+    windows_md = []
+    for event, wh, wrows in impulse_windows(runs, refs):
+        write_csv(os.path.join(out, f"impulse_windows_{event}.csv"), wh, wrows)
+        windows_md += [f"### {event}", "", md_table(wh, wrows)]
+
     complete = sum(1 for r in runs if r.complete)
     lines = ["# greenmps study report", ""]
     for s in studies:
@@ -1324,6 +1386,15 @@ def main():
                   "that a protection turns away at the impact may reach a0 later, so a "
                   "reduction that falls as t_f grows is a delay more than a removal.", "",
                   *tf_md]
+    if windows_md:
+        lines += ["## The wall impulse by window", "",
+                  "I_F on a0 and the mean volume in R0 over windows of [0, t_f]: the first "
+                  "impact on a0, the main shipping, and the water left on the deck; each "
+                  "protected run's reduction per window against the reference of the derived "
+                  "table; and the impulse the last window's water would give standing still at "
+                  "its mean depth V/b0, ∫ ρ g (V/b0)²/2 dt. A protection that lowers the first "
+                  "window and raises the last has delayed the water rather than kept it out.",
+                  "", *windows_md]
     if step_md:
         lines += ["## Sensitivity to the time step", "",
                   "Runs that differ from each other in `time.step` alone (the same "

@@ -458,6 +458,47 @@ class TfSensitivity(unittest.TestCase):
         self.assertEqual(rows[0][4:8], [None, None, 100.0, 100.0])
 
 
+class ImpulseWindows(unittest.TestCase):
+    """report.impulse_windows: C4's wall impulse and R0's volume over windows of [0, t_f]."""
+
+    class FakeRun(TfSensitivity.FakeRun):
+        def __init__(self, name, protection, force):
+            super().__init__(name, protection, force)
+            self.case = {"physics": {"density": 1000.0, "gravity": [0.0, -10.0]}}
+            self.site_values = dict(report.SITE_DEFAULTS)   # b0 = 0.18 m
+            self.v = [0.0018 for _ in self.t]                # a 10 mm layer over b0
+
+        def column(self, probe, name):
+            if (probe, name) == ("volume_r0", "V [m^2]"):
+                return self.t, self.v
+            return super().column(probe, name)
+
+    def test_windows_reductions_and_the_quasi_static_impulse(self):
+        # Reference: 10 N/m from 0.5 s on; the plate delays the load to 0.8 s. By hand, over
+        # 0-0.6 / 0.6-1.0 / 1.0-1.7 s: 1, 4, 7 N s/m against 0, 2, 7 -> 100, 50, 0 %; the
+        # step edges (0.005 N s/m each, sampled every 1 ms) move the first reduction by
+        # half a point at most. Quasi-static: 0.5 * 1000 * 10 * 0.01^2 = 0.5 N/m for 0.7 s.
+        ref = self.FakeRun("ref", "none", lambda x: 10.0 if x >= 0.5 else 0.0)
+        plate = self.FakeRun("plate", "solid", lambda x: 10.0 if x >= 0.8 else 0.0)
+        refs = report.References([ref, plate], {0: plate})
+        tables = report.impulse_windows([ref, plate], refs)
+        self.assertEqual([event for event, _, _ in tables], ["C4"])
+        _, header, rows = tables[0]
+        self.assertEqual(header[4:7], ["I_F on a0, 0–0.6 s [N s/m]",
+                                       "I_F on a0, 0.6–1 s [N s/m]",
+                                       "I_F on a0, 1–1.7 s [N s/m]"])
+        self.assertEqual([r[3] for r in rows], ["–", "ref"])
+        for got, want in zip(rows[0][4:7] + rows[1][4:7], (1.0, 4.0, 7.0, 0.0, 2.0, 7.0)):
+            self.assertAlmostEqual(got, want, delta=0.006)           # one step edge
+        self.assertEqual(rows[0][7:10], [None, None, None])          # no reduction of a ref
+        for got, want in zip(rows[1][7:10], (100.0, 50.0, 0.0)):
+            self.assertAlmostEqual(got, want, delta=0.5)
+        for row in rows:
+            for got in row[10:13]:
+                self.assertAlmostEqual(got, 0.0018, places=12)       # a constant's mean
+            self.assertAlmostEqual(row[13], 0.35, places=9)
+
+
 class ConvergenceTable(unittest.TestCase):
     """report.convergence: one row per resolution, from the run nearest the paper's step."""
 
