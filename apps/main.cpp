@@ -43,7 +43,7 @@ struct MemoryGuard {
 /// exit 2) above the memory limit unless forced.
 greenmps::ResourceEstimate guardResources(const greenmps::CaseConfig& config,
                                           const MemoryGuard& guard) {
-  const greenmps::ResourceEstimate e = greenmps::estimateResources(config);
+  greenmps::ResourceEstimate e = greenmps::estimateResources(config);
   if (guard.force) return e;
   if (guard.max_memory_gb > 0.0) {
     greenmps::refuseOverMemory(config, e, guard.max_memory_gb * 1e9, "--max-memory");
@@ -140,7 +140,7 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
   const double l0 = config.particles.spacing;
   const auto small = greenmps::latticeConstants<2>(config.method.re_small * l0, l0);
   const auto large = greenmps::latticeConstants<2>(config.method.re_large * l0, l0);
-  const long steps = static_cast<long>(config.time.end / config.time.step + 0.5);
+  const long steps = std::lround(config.time.end / config.time.step);
   std::printf("case: %s (%s)\n", config.name.c_str(), case_path.c_str());
   std::printf("particles: total=%zu fluid=%zu wall=%zu dummy=%zu\n", c.total, c.fluid, c.wall,
               c.dummy);
@@ -185,9 +185,8 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+/// The command line; main() below only adds a last catch, so that nothing escapes it.
+int cliMain(int argc, char** argv) {
   CLI::App app{"greenmps: MPS solver for green water on fixed structures"};
   app.set_version_flag("--version",
                        std::string(greenmps::kVersion) + " (" + greenmps::kGitCommit + ")");
@@ -300,4 +299,17 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return cliMain(argc, argv);
+  } catch (const std::exception& e) {  // thrown while the command line is being set up
+    std::fprintf(stderr, "greenmps: error: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "greenmps: error: unknown exception\n");
+  }
+  return 1;
 }

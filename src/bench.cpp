@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -124,7 +125,8 @@ int runBench(const BenchOptions& o) {
   int max_iterations = 0;
   double probe_time = 0.0;
   double solve_bytes = 0.0;
-  const int sample_every = std::max(1, static_cast<int>(config.time.output_interval / dt + 0.5));
+  const int sample_every =
+      std::max(1, static_cast<int>(std::lround(config.time.output_interval / dt)));
   std::vector<double> step_seconds(static_cast<std::size_t>(o.steps));
   std::vector<int> step_iterations(step_seconds.size()), step_rebuilds(step_seconds.size());
   const double t0 = omp_get_wtime();

@@ -25,7 +25,6 @@ CaseError::CaseError(const std::string& file, int line, const std::string& messa
 namespace {
 
 using toml_reader::atLeast;
-using toml_reader::formatNumber;
 using toml_reader::formatPoint;
 using toml_reader::greaterThan;
 using toml_reader::in;
@@ -438,7 +437,7 @@ void checkGeometry(const CaseConfig& c, const std::vector<TableReader>& fluid_ta
     }
     if (tanks.empty()) continue;
     // Report against the tank that overlaps the fluid most.
-    const std::pair<const Body*, Bounds>* nearest = nullptr;
+    const std::pair<const Body*, Bounds>* nearest = &tanks.front();
     double best_overlap = -1.0;
     bool inside = false;
     for (const auto& tank : tanks) {

@@ -40,6 +40,8 @@ void computePndAndDivergence(const Particles<Dim>& p, const NeighborList<Dim>& n
     double s = 0.0;
     double d = 0.0;
     const Vec<Dim> xi = p.position[i];
+    // A copy on purpose: the inner loop reads it from registers, not through u.
+    // NOLINTNEXTLINE(performance-unnecessary-copy-initialization)
     const Vec<Dim> ui = u[i];
     for (const auto* j = rows.begin(i); j != rows.end(i); ++j) {
       const Vec<Dim> r = p.position[*j] - xi;

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
@@ -38,10 +39,9 @@ struct LoopBalance {
     bound[0] = 0;
     for (int t = 0; t < team; ++t) {
       cumulative += weight[t];
-      bound[t + 1] =
-          t + 1 == team
-              ? n
-              : std::min(n, static_cast<std::size_t>(cumulative * static_cast<double>(n) + 0.5));
+      bound[t + 1] = t + 1 == team ? n
+                                   : std::min(n, static_cast<std::size_t>(std::llround(
+                                                     cumulative * static_cast<double>(n))));
     }
   }
   /// Moves the weights halfway towards the measured speeds (items per second) of the run.

@@ -30,6 +30,7 @@ class ForceProbe : public Probe<Dim> {
   std::vector<std::string> columns() const override {
     const char* unit = Dim == 2 ? " [N/m]" : " [N]";
     std::vector<std::string> cols;
+    cols.reserve(Dim + 1);
     const char* axes[3] = {"Fx", "Fy", "Fz"};
     for (int d = 0; d < Dim; ++d) cols.push_back(std::string(axes[d]) + unit);
     cols.push_back(std::string("F") + unit);

@@ -246,11 +246,12 @@ int runStudy(const Study& study, const StudyOptions& options) {
       std::vector<std::string> args = {exe,          "run",       study.base.string(),    "--out",
                                        dir.string(), "--threads", std::to_string(threads)};
       for (const auto& o : m.overrides) {
-        args.push_back("--set");
+        args.emplace_back("--set");
         args.push_back(o);
       }
-      if (resume) args.push_back("--resume");
+      if (resume) args.emplace_back("--resume");
       std::vector<char*> argv;
+      argv.reserve(args.size() + 1);
       for (auto& a : args) argv.push_back(a.data());
       argv.push_back(nullptr);
       const std::string log = (study.output / "logs" / (m.name + ".txt")).string();

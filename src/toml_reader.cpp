@@ -525,7 +525,7 @@ void applyOverride(toml::table& root, const std::string& text, Origins& origins)
     toml::node* next = nullptr;
     if (auto* t = current->as_table()) {
       if (last) {
-        value.visit([&](auto&& v) { t->insert_or_assign(part, std::move(v)); });
+        value.visit([&](auto&& v) { t->insert_or_assign(part, std::forward<decltype(v)>(v)); });
       } else if (!t->contains(part)) {
         if (parseIndex(parts[i + 1]))
           fail("cannot set " + key + ": " + path + " is not in the case");
@@ -542,8 +542,9 @@ void applyOverride(toml::table& root, const std::string& text, Origins& origins)
              " element(s), no index " + part);
       }
       if (last) {
-        value.visit(
-            [&](auto&& v) { a->replace(a->cbegin() + static_cast<long>(*index), std::move(v)); });
+        value.visit([&](auto&& v) {
+          a->replace(a->cbegin() + static_cast<long>(*index), std::forward<decltype(v)>(v));
+        });
       }
       next = a->get(*index);
     } else {

@@ -355,7 +355,8 @@ TEST(Neighbours, ClippedCellsFindPairsJustInsideTheCutoffInEveryDirection) {
         const double theta = 2.0 * M_PI * (a + 0.5 * (k % 2)) / 48.0;
         // Pairs 0.15 m apart on a 24-wide grid: 3.6 m square, few enough cells that the grid
         // keeps cells of h/2 (and the pairs' neighbours are checked too).
-        const Vec<2> c(x0 + 0.15 * (k % 24), y0 + 0.15 * (k / 24));
+        const int column = k % 24, row = k / 24;
+        const Vec<2> c(x0 + 0.15 * column, y0 + 0.15 * row);
         ++k;
         const double r = (a % 2 == 0 ? 1.0 - 1e-9 : 1.0 + 1e-9) * h;
         p.add(c, Kind::fluid, -1);

@@ -39,6 +39,7 @@ values = [0.04, 0.075]
   EXPECT_EQ(s.members[2].name, "c4-0p04");
   EXPECT_EQ(s.members[3].name, "c4-0p075");
   const std::vector<std::string> expected = {
+      // NOLINTNEXTLINE(bugprone-suspicious-missing-comma): one argument over two lines
       "case.description=\"study s, member c4-0p075: green_water.h0=0.3, "
       "green_water.protection.length=0.075 (with time.end=0.5, green_water.resolution=16)\"",
       "time.end=0.5",
