@@ -163,6 +163,7 @@ struct GreenWaterProtection {
   std::string orientation;      // "vertical" | "horizontal" (required unless type = none)
   double length = 0.0;          // lb [m]
   double thickness = 0.006;     // tb [m]
+  std::string level = "below";  // horizontal only: "below" (top face at deck level) | "above"
   double slat_angle = 0.0;      // [deg], counter-clockwise from the plate's axis (default:
                                 // kSlatAngleHorizontal / kSlatAngleVertical)
   double slat_pitch = 0.0;      // normal distance between slat centre lines [m] (default tb)

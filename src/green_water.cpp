@@ -154,9 +154,9 @@ void readProtection(const TableReader& gw, GreenWaterConfig& g) {
   p.type = r.choice("type", p.type, {"none", "solid", "grating"});
   static const std::vector<std::pair<std::string_view, std::vector<std::string_view>>> by_type = {
       {"none", {"type"}},
-      {"solid", {"type", "orientation", "length", "thickness"}},
+      {"solid", {"type", "orientation", "length", "thickness", "level"}},
       {"grating",
-       {"type", "orientation", "length", "thickness", "slat_angle", "slat_pitch",
+       {"type", "orientation", "length", "thickness", "level", "slat_angle", "slat_pitch",
         "slat_thickness"}}};
   std::vector<std::string_view> known;
   for (const auto& [type, keys] : by_type)
@@ -173,18 +173,28 @@ void readProtection(const TableReader& gw, GreenWaterConfig& g) {
   p.orientation = r.choice("orientation", "", {"vertical", "horizontal"});
   p.thickness = r.number("thickness", p.thickness, greaterThan(0.0));
   const bool vertical = p.orientation == "vertical";
+  if (vertical && r.has("level")) {
+    r.fail("level",
+           "green_water.protection.level places a horizontal protection (below or above the "
+           "deck level); a vertical one stands on the deck: remove the key");
+  }
+  p.level = r.choice("level", p.level, {"below", "above"});
   const double room = vertical ? g.tank_height - g.deck_height : g.structure_x;
   p.length = r.requiredNumber("length",
                               named(in(0.0, room, "(]"), "",
                                     vertical ? "green_water.tank_height - green_water.deck_height"
                                              : "green_water.structure_x"));
-  const double thick_room =
-      vertical ? g.tank_length - g.a0_thickness - g.structure_x : g.deck_height;
+  const bool above = !vertical && p.level == "above";
+  const double thick_room = vertical ? g.tank_length - g.a0_thickness - g.structure_x
+                            : above  ? g.tank_height - g.deck_height
+                                     : g.deck_height;
   if (p.thickness >= thick_room) {
     r.fail("thickness",
            "green_water.protection.thickness = " + toml_reader::formatNumber(p.thickness) +
                " must be < " + toml_reader::formatNumber(thick_room) +
-               (vertical ? " (the deck between the bow and a0)" : " (green_water.deck_height)"));
+               (vertical ? " (the deck between the bow and a0)"
+                : above  ? " (green_water.tank_height - green_water.deck_height)"
+                         : " (green_water.deck_height)"));
   }
   if (p.type != "grating") return;
   p.slat_angle = r.number("slat_angle", vertical ? kSlatAngleVertical : kSlatAngleHorizontal,
@@ -296,10 +306,13 @@ GreenWaterParts expandGreenWater(const GreenWaterConfig& g, double l0) {
   const bool protected_bow = p.type != "none";
   if (protected_bow) {
     const bool vertical = p.orientation == "vertical";
-    const Point2 lo = vertical ? Point2{g.structure_x, g.deck_height}
-                               : Point2{g.structure_x - p.length, g.deck_height - p.thickness};
+    // A horizontal protection lies below the deck level (its top face flush with the deck,
+    // the default) or above it (its bottom face at deck level: a lip one thickness high).
+    const double bottom = p.level == "above" ? g.deck_height : g.deck_height - p.thickness;
+    const Point2 lo =
+        vertical ? Point2{g.structure_x, g.deck_height} : Point2{g.structure_x - p.length, bottom};
     const Point2 hi = vertical ? Point2{g.structure_x + p.thickness, g.deck_height + p.length}
-                               : Point2{g.structure_x, g.deck_height};
+                               : Point2{g.structure_x, bottom + p.thickness};
     if (p.type == "solid") {
       body("protection", {box(lo[0], lo[1], hi[0], hi[1])});
     } else {

@@ -363,6 +363,7 @@ void writeProvenance(const std::filesystem::path& path, const Provenance& p) {
       protection["orientation"] = q.orientation;
       protection["length"] = q.length;
       protection["thickness"] = q.thickness;
+      if (q.orientation == "horizontal") protection["level"] = q.level;
       if (q.type == "grating") {
         protection["slat_angle"] = q.slat_angle;
         protection["slat_pitch"] = q.slat_pitch;

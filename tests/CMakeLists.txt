@@ -175,7 +175,7 @@ add_test(NAME study_end_to_end
                  $<TARGET_FILE:greenmps> ${CMAKE_CURRENT_BINARY_DIR}/study)
 set_tests_properties(study_end_to_end PROPERTIES LABELS validation TIMEOUT 600 PROCESSORS 2)
 # The shipped studies expand and every member validates (--list runs nothing).
-foreach(study paper convergence ensemble slats deck-height plates-128 timestep-64)
+foreach(study paper convergence ensemble slats deck-height plates-128 timestep-64 plate-level)
   add_test(NAME check_study_${study}
            COMMAND greenmps study ${CMAKE_SOURCE_DIR}/studies/${study}.toml --list)
   set_tests_properties(check_study_${study} PROPERTIES LABELS validation)
@@ -190,6 +190,8 @@ set_tests_properties(check_study_plates-128 PROPERTIES
                      PASS_REGULAR_EXPRESSION "study plates-128: 2 members")
 set_tests_properties(check_study_timestep-64 PROPERTIES
                      PASS_REGULAR_EXPRESSION "study timestep-64: 9 members")
+set_tests_properties(check_study_plate-level PROPERTIES
+                     PASS_REGULAR_EXPRESSION "study plate-level: 4 members")
 # The emitted Slurm array on a real single-node Slurm (Debian's slurmctld, slurmd, munge,
 # started privately by the test); skipped (77) when not root or Slurm is not installed.
 add_test(NAME study_slurm_cluster

@@ -131,7 +131,7 @@ class Run:
         self.site = site_variant(gw)
         self.site_values = {k: gw.get(k, v) for k, v in SITE_DEFAULTS.items()}
         self.as_built = gw.get("as_built", {})
-        self.geometry = geometry_variant(prot) if self.protection == "grating" else ""
+        self.geometry = geometry_variant(prot) if self.protection != "none" else ""
         self.variant = "; ".join(p for p in (self.site, self.geometry) if p)
         self.resolution = gw.get("resolution")
         if self.resolution is not None:
@@ -285,10 +285,17 @@ def site_variant(green_water):
 
 
 def geometry_variant(protection):
-    """How a grating differs from the paper's member of its configuration, in words ("" when
-    it does not): a slat angle other than the default of its orientation (the sense of the
-    slats, SLAT_ANGLE), or a slat pitch or thickness other than the defaults tb and tb/3."""
+    """How a protection differs from the study's member of its configuration, in words (""
+    when it does not): a horizontal one above the deck level instead of below it (its bottom
+    face at deck level, `level = "above"`); for a grating, a slat angle other than the default
+    of its orientation (the sense of the slats, SLAT_ANGLE), or a slat pitch or thickness
+    other than the defaults tb and tb/3."""
     parts = []
+    # Provenance files written before the key was recorded: every plate was then below.
+    if protection.get("level", "below") == "above":
+        parts.append("above the deck level")
+    if protection.get("type") != "grating":
+        return "; ".join(parts)
     # Provenance files written before the key was recorded: 45 was then every grating's.
     angle = protection.get("slat_angle", 45.0)
     if abs(angle - SLAT_ANGLE.get(protection.get("orientation"), 45.0)) > 1e-9:

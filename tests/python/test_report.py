@@ -596,8 +596,24 @@ class Variants(unittest.TestCase):
             self.assertEqual(vertical_mirrored.variant, "slats 135°")
             old = self.member(root, "old", slat_angle=45.0)
             self.assertEqual(old.variant, "slats 45°")
-        self.assertEqual(report.geometry_variant({"orientation": "horizontal"}), "slats 45°")
-        self.assertEqual(report.geometry_variant({"orientation": "vertical"}), "")
+        self.assertEqual(report.geometry_variant({"type": "grating", "orientation": "horizontal"}),
+                         "slats 45°")
+        self.assertEqual(report.geometry_variant({"type": "grating", "orientation": "vertical"}),
+                         "")
+
+    def test_a_horizontal_protection_above_the_deck_level_is_a_variant(self):
+        # level = "above" (bottom face at deck level) against the default "below"; a
+        # provenance file without the key is of a build whose every plate was below.
+        with tempfile.TemporaryDirectory() as root:
+            below = self.member(root, "below", type="solid", level="below")
+            above = self.member(root, "above", type="solid", level="above")
+            old = self.member(root, "old", type="solid")
+            grating = self.member(root, "grating-above", level="above")
+            self.assertEqual((below.variant, old.variant), ("", ""))
+            self.assertEqual(above.label, "solid horizontal 0.040 m, above the deck level")
+            self.assertEqual(grating.variant, "above the deck level")
+            self.assertEqual(above.config, below.config)
+            self.assertIs(report.primary_runs([below, above])[below.config], below)
 
     def test_a_site_other_than_specs_is_a_variant(self):
         with tempfile.TemporaryDirectory() as root:

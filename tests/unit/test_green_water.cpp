@@ -372,6 +372,55 @@ TEST(GreenWater, TheProtectionIsBuiltFaceByFaceOnTheLattice) {
   EXPECT_TRUE(std::isnan(bare.protection_length));
 }
 
+TEST(GreenWater, AHorizontalProtectionAboveTheDeckLevelIsALip) {
+  // level = "above": the 40 mm plate's bottom face at deck level, [0.76, 0.80] x [0.150,
+  // 0.156] at h1/l0 = 32: its top 0.156 = 41.6 l0 goes to 42 l0 = 0.1575 (tb as built 2 l0,
+  // as below the deck), its bottom, the deck line 40 l0, stays; x as for the default plate.
+  const CaseConfig c = loadCaseFromString(
+      gwCase(0.3, 32, protection("solid", "horizontal", 0.040) + "level = \"above\"\n"), "c.toml");
+  ASSERT_TRUE(c.green_water);
+  EXPECT_EQ(c.green_water->protection.level, "above");
+  int plate = -1;
+  bodyNamed(c, "protection", &plate);
+  const Particles<2> p = buildParticles(c);
+  const double l0 = c.particles.spacing;
+  const BuiltBounds b = builtBounds(p, plate, l0);
+  EXPECT_NEAR(b.min[0], 0.76125, 1e-12);
+  EXPECT_NEAR(b.max[0], 0.79875, 1e-12);
+  EXPECT_NEAR(b.min[1], 0.150, 1e-12);
+  EXPECT_NEAR(b.max[1], 0.1575, 1e-12);
+  const GreenWaterAsBuilt built = greenWaterAsBuilt(c, p);
+  EXPECT_NEAR(built.protection_length, 0.0375, 1e-12);
+  EXPECT_NEAR(built.protection_thickness, 0.0075, 1e-12);
+  // Both faces wetted (wall particles facing up and down), no particle closer than 0.999 l0.
+  bool up = false, down = false;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.body[i] != plate || p.kind[i] != Kind::wall) continue;
+    up = up || p.area[i][1] > 0.0;
+    down = down || p.area[i][1] < 0.0;
+  }
+  EXPECT_TRUE(up && down);
+  NeighborList<2> nl(0.999 * l0, 0.0);
+  nl.build(p);
+  EXPECT_EQ(nl.entries(), 0u);
+  // "below" is the default and the paper's reading (top face flush with the deck).
+  const CaseConfig below =
+      loadCaseFromString(gwCase(0.3, 32, protection("solid", "horizontal", 0.040)), "c.toml");
+  EXPECT_EQ(below.green_water->protection.level, "below");
+  // A vertical protection has no level: refused at the key's line (9 + 4: type, orientation,
+  // length, then level).
+  try {
+    loadCaseFromString(
+        gwCase(0.3, 32, protection("solid", "vertical", 0.040) + "level = \"above\"\n"), "c.toml");
+    FAIL() << "level on a vertical protection was accepted";
+  } catch (const CaseError& e) {
+    EXPECT_NE(std::string(e.what()).find("c.toml:13: green_water.protection.level places a "
+                                         "horizontal protection"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(GreenWater, ResolutionAndSpacing) {
   // Both given and equal: fine; different: refused at particles.spacing.
   const std::string same = gwCase(0.3, 32, "[particles]\nspacing = 0.00375\n");
