@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -334,6 +335,15 @@ TEST(GreenWater, TheDeckIsBuiltOnTheNearestLatticeLine) {
   }
 }
 
+/// The lattice bounds of a body as built, against the faces expected (to rounding).
+void expectBuilt(const BuiltBounds& b, const std::array<double, 2>& lo,
+                 const std::array<double, 2>& hi) {
+  for (int d = 0; d < 2; ++d) {
+    EXPECT_NEAR(b.min[d], lo[d], 1e-12) << "min " << d;
+    EXPECT_NEAR(b.max[d], hi[d], 1e-12) << "max " << d;
+  }
+}
+
 TEST(GreenWater, TheProtectionIsBuiltFaceByFaceOnTheLattice) {
   // The solid horizontal plate [0.76, 0.80] x [0.144, 0.150] at h1/l0 = 32 (l0 = 3.75 mm):
   // its left face 0.76 = 202.67 l0 goes to 203 l0 = 0.76125, the structure's front face
@@ -347,11 +357,7 @@ TEST(GreenWater, TheProtectionIsBuiltFaceByFaceOnTheLattice) {
   bodyNamed(c, "structure", &structure);
   const Particles<2> p = buildParticles(c);
   const double l0 = c.particles.spacing;
-  const BuiltBounds b = builtBounds(p, plate, l0);
-  EXPECT_NEAR(b.min[0], 0.76125, 1e-12);
-  EXPECT_NEAR(b.max[0], 0.79875, 1e-12);
-  EXPECT_NEAR(b.min[1], 0.1425, 1e-12);
-  EXPECT_NEAR(b.max[1], 0.150, 1e-12);
+  expectBuilt(builtBounds(p, plate, l0), {0.76125, 0.1425}, {0.79875, 0.150});
   EXPECT_NEAR(builtBounds(p, structure, l0).min[0], 0.79875, 1e-12);
   // What `check` prints and provenance.json records: lb = 0.79875 - 0.76125, tb = 2 l0.
   const GreenWaterAsBuilt built = greenWaterAsBuilt(c, p);
@@ -384,11 +390,7 @@ TEST(GreenWater, AHorizontalProtectionAboveTheDeckLevelIsALip) {
   bodyNamed(c, "protection", &plate);
   const Particles<2> p = buildParticles(c);
   const double l0 = c.particles.spacing;
-  const BuiltBounds b = builtBounds(p, plate, l0);
-  EXPECT_NEAR(b.min[0], 0.76125, 1e-12);
-  EXPECT_NEAR(b.max[0], 0.79875, 1e-12);
-  EXPECT_NEAR(b.min[1], 0.150, 1e-12);
-  EXPECT_NEAR(b.max[1], 0.1575, 1e-12);
+  expectBuilt(builtBounds(p, plate, l0), {0.76125, 0.150}, {0.79875, 0.1575});
   const GreenWaterAsBuilt built = greenWaterAsBuilt(c, p);
   EXPECT_NEAR(built.protection_length, 0.0375, 1e-12);
   EXPECT_NEAR(built.protection_thickness, 0.0075, 1e-12);
