@@ -758,23 +758,26 @@ def impulse_windows(runs, refs):
     for event, edges in sorted(IMPULSE_WINDOWS.items()):
         cuts = (0.0, *edges, rm.T_F[event])
         windows = list(zip(cuts[:-1], cuts[1:]))
+        walls = {}  # id(run) -> its wall impulse per window, each run (a reference too) once
+
+        def wall_impulses(run):
+            if id(run) not in walls:
+                t, f = run.column("wall_a0", "Fx [N/m]")
+                walls[id(run)] = [rm.trapezoid(t, f, a, b) for a, b in windows]
+            return walls[id(run)]
+
         rows = []
         for r in runs:
             if not r.complete or r.event != event:
                 continue
-            t, f = r.column("wall_a0", "Fx [N/m]")
             tv, v = r.column("volume_r0", "V [m^2]")
-            if not t or not tv:
+            if not r.column("wall_a0", "Fx [N/m]")[0] or not tv:
                 continue
-            impulses = [rm.trapezoid(t, f, a, b) for a, b in windows]
+            impulses = wall_impulses(r)
             volumes = [rm.trapezoid(tv, v, a, b) / (b - a) for a, b in windows]
             ref = refs.of(r) if r.protection != "none" else None
-            if ref is not None:
-                tr, fr = ref.column("wall_a0", "Fx [N/m]")
-                reductions = [rm.reduction(rm.trapezoid(tr, fr, a, b), x)
-                              for (a, b), x in zip(windows, impulses)]
-            else:
-                reductions = [None] * len(windows)
+            reductions = ([rm.reduction(x_ref, x) for x_ref, x in zip(wall_impulses(ref), impulses)]
+                          if ref is not None else [None] * len(windows))
             physics = r.case.get("physics", {})
             gravity = math.hypot(*physics.get("gravity", (0.0, -9.81)))
             quasi = quasi_static_impulse(tv, v, r.site_values["b0"],
