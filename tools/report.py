@@ -540,7 +540,7 @@ def findings(best, refs, runs=()):
             statuses.setdefault(r.config, r.status)
         else:
             statuses.setdefault(r.config, "not run")
-    rows = []
+    rows, topics = [], []  # topics[i]: (what row i is about, of which member), for the summary
     for what, table, attr in (("wall impulse", PAPER_WALL_REDUCTION, "IF_wall"),
                               ("mean embarked volume", PAPER_VOLUME_REDUCTION, "Vm")):
         for event, kind, orient, lb, paper in table:
@@ -555,6 +555,7 @@ def findings(best, refs, runs=()):
                 verdict += f" ({refs.mismatch(run, ref)})"
             rows.append([f"{event}: {kind} {orient} lb = {lb:.3f} m reduces the {what}",
                          f"{paper} %", "–" if ours is None else f"{ours:.0f} %", verdict])
+            topics.append((f"the {what}", f"{event} {kind} {orient} {lb * 1e3:.0f} mm"))
     # Gratings carry smaller impulses than solid plates (same event, orientation and length).
     for event in ("C1", "C4"):
         pairs = []
@@ -572,8 +573,43 @@ def findings(best, refs, runs=()):
             ours = "; ".join(text for _, text in pairs)
         rows.append([f"{event}: gratings carry smaller impulses than solid plates (|I_F| on the "
                      "protection, N s/m)", "grating < solid", ours, verdict])
+        topics.append(("gratings against plates", event))
     rows.append(deck_ratio_finding(refs.of_event("C1"), refs.of_event("C4")))
-    return ["paper finding (SPEC §4)", "paper", "ours", "verdict"], rows
+    topics.append(("the C4/C1 deck-force ratio", ""))
+    return ["paper finding (SPEC §4)", "paper", "ours", "verdict"], rows, topics
+
+
+# The verdicts of the findings table as the summary counts them, by how each begins.
+VERDICT_KINDS = (("reproduced", "reproduced"), ("direction", "direction only"),
+                 ("not reproduced", "not reproduced"), ("not comparable", "not comparable"))
+
+
+def findings_summary(header, rows, topics):
+    """The findings section of report.md: the count of each verdict, the table of the rows
+    that have a verdict or a reason worth reading (a failed member, a missing reference), and
+    one sentence for the rows whose members the study did not run, which in a study of a few
+    members would otherwise fill the table (findings.md keeps every row)."""
+    counts = {label: 0 for _, label in VERDICT_KINDS}
+    for row in rows:
+        counts[next(label for start, label in VERDICT_KINDS if row[3].startswith(start))] += 1
+    tally = ", ".join(f"{n} {label}" for label, n in counts.items())
+    lines = [f"**{tally}** (of {len(rows)} findings).", ""]
+    unrun = [i for i, row in enumerate(rows)
+             if row[3].startswith("not comparable") and row[3].endswith("not run)")]
+    shown = [row for i, row in enumerate(rows) if i not in unrun]
+    if shown:
+        lines.append(md_table(header, shown))
+    if unrun:
+        groups = {}
+        for i in unrun:
+            what, of = topics[i]
+            groups.setdefault(what, []).append(of)
+        parts = [f"{what} ({', '.join(x for x in ofs if x)})" if any(ofs) else what
+                 for what, ofs in groups.items()]
+        lines += [f"Not comparable, for want of members this study did not run "
+                  f"({len(unrun)} findings, every row in findings.md): " + "; ".join(parts) + ".",
+                  ""]
+    return "\n".join(lines)
 
 
 def flat(doc, prefix=""):
@@ -1295,10 +1331,9 @@ def main():
     derived_md = md_table(header, rows)
     with open(os.path.join(out, "derived.md"), "w") as f:
         f.write(derived_md)
-    fh, frows = findings(best, refs, runs)
-    findings_md = md_table(fh, frows)
+    fh, frows, ftopics = findings(best, refs, runs)
     with open(os.path.join(out, "findings.md"), "w") as f:
-        f.write(findings_md)
+        f.write(md_table(fh, frows))
     ens = ensembles(runs)
     ens_md = ""
     if ens is not None:
@@ -1373,7 +1408,7 @@ def main():
               f"±{REPRODUCED_PP:g} percentage points of it; *direction reproduced* when it goes "
               "the same way by more or less; *not reproduced* when it goes the other way; runs below "
               f"h1/l0 = {CONVERGED_RESOLUTION} (where the paper's I_p converges) are marked "
-              "under-resolved.", "", findings_md]
+              "under-resolved.", "", findings_summary(fh, frows, ftopics)]
     if ens_md:
         lines += ["## Ensembles: the run-to-run spread", "",
                   "Runs that differ only in `particles.jitter_seed` (their fluid particles "

@@ -167,6 +167,38 @@ class Verdicts(unittest.TestCase):
         self.assertIn("not run", report.deck_ratio_finding(None, run(750.0, 232.0))[3])
         self.assertIn("no load", report.deck_ratio_finding(run(0.0, 0.0), run(750.0, 232.0))[3])
 
+    def test_the_summary_counts_every_verdict_and_folds_the_members_not_run(self):
+        header = ["paper finding (SPEC §4)", "paper", "ours", "verdict"]
+        rows = [["C4: solid vertical 75", "75 %", "66 %", "reproduced (h1/l0 = 32, under-resolved)"],
+                ["C1: solid horizontal 40", "30 %", "50 %", "direction reproduced, magnitude not"],
+                ["C4: solid horizontal 75", "9 %", "-2 %", "not reproduced, though within 15"],
+                ["C4: solid vertical 40", "40 %", "–", "not comparable (member failed)"],
+                ["C1: solid vertical 40", "98 %", "–", "not comparable (member not run)"],
+                ["C1 gratings", "grating < solid", "–",
+                 "not comparable (grating or solid members not run)"],
+                ["deck ratio", "≈ 10", "–", "not comparable (c1-none or c4-none not run)"]]
+        topics = [("the wall impulse", "C4 solid vertical 75 mm"),
+                  ("the wall impulse", "C1 solid horizontal 40 mm"),
+                  ("the wall impulse", "C4 solid horizontal 75 mm"),
+                  ("the wall impulse", "C4 solid vertical 40 mm"),
+                  ("the wall impulse", "C1 solid vertical 40 mm"),
+                  ("gratings against plates", "C1"), ("the C4/C1 deck-force ratio", "")]
+        text = report.findings_summary(header, rows, topics)
+        # By hand: one of each verdict and four not comparable, of which one failed.
+        self.assertIn("**1 reproduced, 1 direction only, 1 not reproduced, 4 not comparable** "
+                      "(of 7 findings)", text)
+        table = [line for line in text.splitlines() if line.startswith("| ")]
+        self.assertEqual(len(table), 1 + 4)  # the header and the four rows worth reading
+        self.assertTrue(any("member failed" in line for line in table))  # a failure stays shown
+        self.assertFalse(any("not run" in line for line in table))
+        self.assertIn("(3 findings, every row in findings.md): the wall impulse (C1 solid "
+                      "vertical 40 mm); gratings against plates (C1); the C4/C1 deck-force "
+                      "ratio.", text)
+        # A study that ran every member prints its table whole and no sentence.
+        done = report.findings_summary(header, rows[:4], topics[:4])
+        self.assertNotIn("for want of members", done)
+        self.assertEqual(len([line for line in done.splitlines() if line.startswith("| ")]), 5)
+
     def test_overrides_like_set(self):
         doc = {"green_water": {"h0": 0.3, "resolution": 32}}
         out = report.apply_overrides(doc, ["green_water.h0=0.171",
