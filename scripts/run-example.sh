@@ -6,7 +6,7 @@
 # Extra arguments go to `greenmps study` (e.g. --jobs 1).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/build.sh release
+scripts/build.sh release run   # the packages to build and run, not the test tools
 build/release/greenmps study studies/example.toml --jobs 2 "$@"
 echo "Open runs/example/c4-none/vtk/particles.pvd in ParaView (series in its series/);"
 echo "the comparison with the paper: runs/example/report/report.md and its figures."
