@@ -55,7 +55,7 @@ greenmps::ResourceEstimate guardResources(const greenmps::CaseConfig& config,
 
 int runVerb(const std::string& case_path, const std::vector<std::string>& overrides,
             const std::string& out, int threads, const std::string& command_line, bool resume,
-            const MemoryGuard& guard) {
+            bool overwrite, const MemoryGuard& guard) {
   const greenmps::CaseConfig config = greenmps::loadCase(case_path, overrides);
   guardResources(config, guard);
   greenmps::RunOptions options;
@@ -64,6 +64,7 @@ int runVerb(const std::string& case_path, const std::vector<std::string>& overri
   options.threads = threads;
   options.command_line = command_line;
   options.resume = resume;
+  options.overwrite = overwrite;
   std::fprintf(stderr, "greenmps %s: %s %s into %s\n", greenmps::kVersion,
                resume ? "resuming" : "running", case_path.c_str(),
                options.out_dir.string().c_str());
@@ -204,6 +205,10 @@ int cliMain(int argc, char** argv) {
   run->add_option("--set", overrides, "override a case key: KEY=VALUE (dotted TOML path)");
   bool resume = false;
   run->add_flag("--resume", resume, "continue the run folder from its checkpoint/");
+  bool overwrite = false;
+  run->add_flag("--overwrite", overwrite,
+                "replace a run already in the run folder (without it such a folder is refused)")
+      ->excludes("--resume");
   MemoryGuard guard;
   run->add_option("--max-memory", guard.max_memory_gb,
                   "refuse cases estimated above this many GB (default: 80 % of RAM)")
@@ -268,7 +273,8 @@ int cliMain(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     if (run->parsed())
-      return runVerb(case_path, overrides, out, threads, joinArgs(argc, argv), resume, guard);
+      return runVerb(case_path, overrides, out, threads, joinArgs(argc, argv), resume, overwrite,
+                     guard);
     if (check->parsed()) return checkVerb(case_path, overrides, out, guard);
     if (bench->parsed()) return greenmps::runBench(bench_options);
     if (study->parsed()) {

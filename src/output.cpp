@@ -415,6 +415,10 @@ void writeProvenance(const std::filesystem::path& path, const Provenance& p) {
   writeAtomically(path, [&](std::ostream& out) { out << text << '\n'; });
 }
 
+void writeTextFile(const std::filesystem::path& path, const std::string& text) {
+  writeAtomically(path, [&](std::ostream& out) { out << text; });
+}
+
 std::vector<RunSegment> readSegments(const std::filesystem::path& path, std::string& problem) {
   problem.clear();
   std::ifstream in(path);

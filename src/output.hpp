@@ -99,6 +99,10 @@ struct Provenance {
 /// "segments" lists the earlier segments and this one, "wall_seconds_total" sums them.
 void writeProvenance(const std::filesystem::path& path, const Provenance& provenance);
 
+/// Writes `text` to `path` atomically (a temporary file renamed over it): a full disk or a
+/// crash leaves the earlier file whole. Throws std::runtime_error naming the file.
+void writeTextFile(const std::filesystem::path& path, const std::string& text);
+
 /// The segments recorded in an existing provenance.json, for a run about to resume: its
 /// "segments", or for a file from before them one segment made of its top-level fields
 /// (step_from -1). A segment still "running" there is "killed" (its process is gone). A

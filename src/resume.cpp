@@ -22,19 +22,13 @@ std::vector<std::string> splitLines(const std::string& text) {
   return lines;
 }
 
-}  // namespace
-
-SeriesWriter reopenSeries(const fs::path& path, const std::vector<std::string>& columns,
-                          std::int64_t rows) {
-  fs::path backup = path;
-  backup += ".resume";
-  std::error_code ec;
-  if (!fs::exists(backup, ec)) {
-    fs::rename(path, backup, ec);
-    if (ec)
-      throw CheckpointError("cannot resume: " + path.string() + ": cannot rename: " + ec.message());
-  }
-  std::ifstream in(backup, std::ios::binary);
+/// The rows 1..rows of `source` (the series file `path` or its .resume copy), each parsed
+/// into its values, after the checks of reopenSeries.
+std::vector<std::vector<double>> readKeptRows(const fs::path& source, const fs::path& path,
+                                              const std::vector<std::string>& columns,
+                                              std::int64_t rows) {
+  std::ifstream in(source, std::ios::binary);
+  if (!in) throw CheckpointError("cannot resume: " + path.string() + " cannot be read (missing?)");
   std::stringstream text;
   text << in.rdbuf();
   const std::vector<std::string> lines = splitLines(text.str());
@@ -47,7 +41,8 @@ SeriesWriter reopenSeries(const fs::path& path, const std::vector<std::string>& 
     throw CheckpointError("cannot resume: " + path.string() + " has " +
                           std::to_string(lines.size() - 1) + " rows, the checkpoint needs " +
                           std::to_string(rows));
-  SeriesWriter writer(path, columns);
+  std::vector<std::vector<double>> kept;
+  kept.reserve(static_cast<std::size_t>(rows));
   for (std::int64_t k = 1; k <= rows; ++k) {
     const std::string& line = lines[static_cast<std::size_t>(k)];
     std::vector<double> values;
@@ -62,9 +57,39 @@ SeriesWriter reopenSeries(const fs::path& path, const std::vector<std::string>& 
     if (formatted != line || values.size() != columns.size() + 1)
       throw CheckpointError("cannot resume: " + path.string() + " row " + std::to_string(k) +
                             " does not read back exactly: \"" + line + "\"");
-    const double t = values.front();
-    values.erase(values.begin());
-    writer.write(t, values);
+    kept.push_back(std::move(values));
+  }
+  return kept;
+}
+
+fs::path resumeBackup(const fs::path& path) {
+  fs::path backup = path;
+  backup += ".resume";
+  return backup;
+}
+
+}  // namespace
+
+void checkSeriesResumable(const fs::path& path, const std::vector<std::string>& columns,
+                          std::int64_t rows) {
+  const fs::path backup = resumeBackup(path);
+  std::error_code ec;
+  readKeptRows(fs::exists(backup, ec) ? backup : path, path, columns, rows);
+}
+
+SeriesWriter reopenSeries(const fs::path& path, const std::vector<std::string>& columns,
+                          std::int64_t rows) {
+  const fs::path backup = resumeBackup(path);
+  std::error_code ec;
+  if (!fs::exists(backup, ec)) {
+    fs::rename(path, backup, ec);
+    if (ec)
+      throw CheckpointError("cannot resume: " + path.string() + ": cannot rename: " + ec.message());
+  }
+  const std::vector<std::vector<double>> kept = readKeptRows(backup, path, columns, rows);
+  SeriesWriter writer(path, columns);
+  for (const auto& row : kept) {
+    writer.write(row.front(), std::vector<double>(row.begin() + 1, row.end()));
   }
   fs::remove(backup, ec);
   return writer;

@@ -20,6 +20,13 @@ namespace greenmps {
 SeriesWriter reopenSeries(const std::filesystem::path& path,
                           const std::vector<std::string>& columns, std::int64_t rows);
 
+/// The checks of reopenSeries (header, row count, rows that read back exactly) on the file
+/// it would read (NAME.csv.resume where a crashed rewrite left one, else NAME.csv), without
+/// renaming or writing anything: a resume runs them on every series before it touches the
+/// folder. Throws CheckpointError as reopenSeries does.
+void checkSeriesResumable(const std::filesystem::path& path,
+                          const std::vector<std::string>& columns, std::int64_t rows);
+
 /// Removes vtk/particles_NNNNNN.vtu with NNNNNN >= `from`: snapshots of the run past the
 /// checkpoint, which the resumed run writes again.
 void removeSnapshotsFrom(const std::filesystem::path& vtk, std::int64_t from);

@@ -3,7 +3,9 @@
 // run with a diagnosis.
 #include "run.hpp"
 
+#include <fcntl.h>
 #include <omp.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -26,6 +28,7 @@
 #include "probes.hpp"
 #include "resume.hpp"
 #include "solver.hpp"
+#include "study.hpp"
 
 namespace greenmps {
 
@@ -117,9 +120,15 @@ bool due(double t, double interval, double dt, std::int64_t& next) {
 class RunLoop {
  public:
   RunLoop(const CaseConfig& config, const RunOptions& options);
+  ~RunLoop();
+  RunLoop(const RunLoop&) = delete;
+  RunLoop& operator=(const RunLoop&) = delete;
   RunSummary run();
 
  private:
+  void lockFolder();
+  void refuseOrClearEarlierRun() const;
+  void checkSeriesResumable() const;
   void openFolder();
   void buildOrRestore();
   void writeHeader();
@@ -178,6 +187,7 @@ class RunLoop {
   std::int64_t steps_begin_ = 0;
   int speed_jump_warnings_ = 0;
   bool tty_ = false;
+  int lock_fd_ = -1;  // DIR/.greenmps.lock, flock()ed while this run owns the folder
 };
 
 RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
@@ -188,10 +198,14 @@ RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
       l0_(config.particles.spacing),
       adapt_(config.time.courant_action == "adapt") {
   setThreadCount(options.threads);
-  // Everything that can refuse a resume is checked before a file is touched.
+  lockFolder();
+  // Everything that can refuse a run or a resume is checked before a file is touched.
   if (options.resume) {
     resumed_ = readCheckpoint(dir_ / "checkpoint");
     checkSameCase(*resumed_, config);
+    checkSeriesResumable();
+  } else {
+    refuseOrClearEarlierRun();
   }
   openFolder();
   buildOrRestore();
@@ -203,14 +217,64 @@ RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
   summary_.status = "completed";
 }
 
+RunLoop::~RunLoop() {
+  if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the flock
+}
+
+void RunLoop::lockFolder() {
+  fs::create_directories(dir_);
+  const fs::path lock = dir_ / ".greenmps.lock";
+  lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (lock_fd_ < 0)
+    throw CheckpointError("cannot use " + dir_.string() + " as a run folder: " + lock.string() +
+                          ": " + std::strerror(errno));
+  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+    char pid[32] = {0};
+    const ssize_t n = ::pread(lock_fd_, pid, sizeof pid - 1, 0);
+    std::string who = n > 0 ? std::string(pid, static_cast<std::size_t>(n)) : "?";
+    while (!who.empty() && (who.back() == '\n' || who.back() == ' ')) who.pop_back();
+    throw CheckpointError(dir_.string() + " is in use by another greenmps run (process " + who +
+                          "): wait for it to end, or give this run another --out");
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(lock_fd_, 0) != 0 ||
+      ::pwrite(lock_fd_, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
+    // The pid is only for the message above; the lock holds without it.
+  }
+}
+
+void RunLoop::refuseOrClearEarlierRun() const {
+  std::error_code ec;
+  if (!fs::exists(dir_ / "provenance.json", ec)) return;
+  if (!options_.overwrite) {
+    std::string status = runStatus(dir_);
+    const bool resumable = fs::exists(dir_ / "checkpoint" / "state.bin", ec) ||
+                           fs::exists(dir_ / "checkpoint" / "previous.bin", ec);
+    throw CheckpointError(dir_.string() + " holds a run already (status " +
+                          (status.empty() ? "?" : status) +
+                          (resumable ? ", with a checkpoint" : "") +
+                          "): " + (resumable ? "--resume continues it, " : "") +
+                          "--overwrite replaces it, or --out names another folder");
+  }
+  // --overwrite: nothing of the earlier run may be mistaken for this one's (a snapshot past
+  // this run's last, a checkpoint, a series backup a later --resume would read).
+  for (const char* sub : {"series", "vtk", "checkpoint"}) fs::remove_all(dir_ / sub, ec);
+  fs::remove(dir_ / "provenance.json", ec);
+}
+
+void RunLoop::checkSeriesResumable() const {
+  for (const auto& pc : config_.probes) {
+    const auto probe = createProbe<2>(pc, config_);
+    greenmps::checkSeriesResumable(dir_ / "series" / (pc.name + ".csv"), probe->columns(),
+                                   resumed_->state.samples);
+  }
+}
+
 void RunLoop::openFolder() {
   fs::create_directories(dir_ / "series");
   fs::create_directories(dir_ / "vtk");
   fs::create_directories(dir_ / "checkpoint");
-  {
-    std::ofstream out(dir_ / "case.toml");
-    out << caseToToml(config_);
-  }
+  writeTextFile(dir_ / "case.toml", caseToToml(config_));
   log_.open(dir_ / "log.txt", resumed_ ? std::ios::app : std::ios::trunc);
   log_.setf(std::ios::scientific);
   log_.precision(6);
@@ -533,7 +597,16 @@ void RunLoop::finish(double wall) {
   prov_.particle_steps_per_second = summary_.particle_steps_per_second;
   prov_.mean_ppe_iterations =
       st_.steps > 0 ? st_.iteration_sum / static_cast<double>(st_.steps) : 0.0;
-  writeProvenance(dir_ / "provenance.json", prov_);
+  try {
+    writeProvenance(dir_ / "provenance.json", prov_);
+  } catch (const std::exception& e) {
+    log_ << "# provenance.json could not be written: " << e.what() << "\n";
+    log_.flush();
+    throw std::runtime_error("the run ended " + summary_.status +
+                             " at t = " + std::to_string(st_.time) +
+                             " s, but provenance.json still says running: " + e.what() +
+                             " (series and log.txt are kept)");
+  }
 }
 
 }  // namespace

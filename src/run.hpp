@@ -15,6 +15,7 @@ struct RunOptions {
   std::string command_line;       // recorded in provenance.json
   bool progress = true;           // progress line on stderr
   bool resume = false;            // continue from out_dir/checkpoint/ (SPEC §7 --resume)
+  bool overwrite = false;         // replace a run already in out_dir (else refused)
 };
 
 struct RunSummary {

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "case_loader.hpp"
+#include "checkpoint.hpp"
 #include "toml_reader.hpp"
 
 namespace greenmps {
@@ -340,10 +341,11 @@ MemberState memberState(const Study& study, const StudyMember& member, const Cas
   if (status.empty()) return MemberState::missing;
   if (readText(dir / "case.toml") != caseToToml(config)) {
     // Written by another greenmps version (a key added since, its default filled in now, or
-    // the member's description): the same case if it reads back to the same case as run.
+    // the member's description), or with other checkpoint intervals (which change no
+    // number, and which a resume accepts): the same case if it reads back to the same case.
     try {
       const CaseConfig old = loadCase((dir / "case.toml").string());
-      if (caseIdentityText(old) != caseIdentityText(config)) return MemberState::changed;
+      if (checkpointCaseText(old) != checkpointCaseText(config)) return MemberState::changed;
     } catch (const CaseError&) {
       return MemberState::changed;
     }

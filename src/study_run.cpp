@@ -249,7 +249,9 @@ int runStudy(const Study& study, const StudyOptions& options) {
         args.emplace_back("--set");
         args.push_back(o);
       }
-      if (resume) args.emplace_back("--resume");
+      // Not resumable: nothing there, or a run killed before its first checkpoint, which
+      // this one replaces (a complete, failed or changed member is never launched).
+      args.emplace_back(resume ? "--resume" : "--overwrite");
       std::vector<char*> argv;
       argv.reserve(args.size() + 1);
       for (auto& a : args) argv.push_back(a.data());

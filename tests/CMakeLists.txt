@@ -59,7 +59,8 @@ endforeach()
 # The still-water speed criterion (< 1 % of sqrt(gH)) is not met yet: reported, see
 # docs/validation.md.
 add_test(NAME run_hydrostatic
-         COMMAND greenmps run ${CMAKE_SOURCE_DIR}/cases/hydrostatic.toml --out ${VAL}/hydrostatic --threads 2)
+         COMMAND greenmps run ${CMAKE_SOURCE_DIR}/cases/hydrostatic.toml --out ${VAL}/hydrostatic --threads 2
+                 --overwrite)
 add_test(NAME validate_hydrostatic
          COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/hydrostatic.py ${VAL}/hydrostatic --open speed
                  --table ${VAL}/hydrostatic.md --plot ${VAL}/hydrostatic.png)
@@ -70,7 +71,8 @@ set_tests_properties(validate_hydrostatic PROPERTIES FIXTURES_REQUIRED hydrostat
 # Dry-bed dam break against Martin & Moyce (1952): the front within 0.3 in Z for T <= 2.5
 # (measured 0.292, docs/validation.md) and the invariants, asserted.
 add_test(NAME run_dam_break
-         COMMAND greenmps run ${CMAKE_SOURCE_DIR}/cases/dam-break.toml --out ${VAL}/dam-break --threads 2)
+         COMMAND greenmps run ${CMAKE_SOURCE_DIR}/cases/dam-break.toml --out ${VAL}/dam-break --threads 2
+                 --overwrite)
 add_test(NAME validate_dam_break
          COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/dam_break.py ${VAL}/dam-break
                  --table ${VAL}/dam-break.md --plot ${VAL}/dam-break.png)
@@ -120,6 +122,12 @@ add_test(NAME guards_dam_break
          COMMAND ${SYSTEM_PYTHON} -B ${REL_SCRIPTS}/guards.py $<TARGET_FILE:greenmps>
                  ${CMAKE_SOURCE_DIR}/cases/dam-break.toml ${REL}/guards)
 set_tests_properties(guards_dam_break PROPERTIES LABELS reliability TIMEOUT 300)
+# The run folder: a second run into it is refused (--overwrite replaces it), a folder in use
+# by a live run is refused, a refused resume leaves every file as it was.
+add_test(NAME run_folder_dam_break
+         COMMAND ${SYSTEM_PYTHON} -B ${REL_SCRIPTS}/folder.py $<TARGET_FILE:greenmps>
+                 ${CMAKE_SOURCE_DIR}/cases/dam-break.toml ${REL}/folder)
+set_tests_properties(run_folder_dam_break PROPERTIES LABELS reliability TIMEOUT 300)
 
 # Green water, C1 and C4 without protection at the shipped resolution (h1/l0 = 32), 2.0 s:
 # both ship water onto the deck, C4's deck load is several times C1's (paper: ~10x), the
@@ -127,7 +135,8 @@ set_tests_properties(guards_dam_break PROPERTIES LABELS reliability TIMEOUT 300)
 foreach(event c1 c4)
   add_test(NAME run_${event}_none
            COMMAND greenmps run ${CMAKE_SOURCE_DIR}/cases/green-water/${event}-none.toml
-                   --out ${VAL}/${event}-none --threads 2 --set time.snapshot_interval=0.1)
+                   --out ${VAL}/${event}-none --threads 2 --set time.snapshot_interval=0.1
+                   --overwrite)
   set_tests_properties(run_${event}_none PROPERTIES FIXTURES_SETUP green_water LABELS validation
                        TIMEOUT 1500 PROCESSORS 2)
 endforeach()
@@ -141,7 +150,7 @@ set_tests_properties(validate_green_water PROPERTIES FIXTURES_REQUIRED green_wat
 add_test(NAME run_c1_solid_vertical_075
          COMMAND greenmps run ${CMAKE_SOURCE_DIR}/cases/green-water/c1-solid-vertical-075.toml
                  --out ${VAL}/c1-solid-vertical-075 --threads 2 --set time.end=1.3
-                 --set time.snapshot_interval=0.1)
+                 --set time.snapshot_interval=0.1 --overwrite)
 set_tests_properties(run_c1_solid_vertical_075 PROPERTIES FIXTURES_SETUP protection_c1
                      LABELS validation TIMEOUT 1500 PROCESSORS 2)
 add_test(NAME validate_protection_c1
@@ -154,7 +163,7 @@ set_tests_properties(validate_protection_c1 PROPERTIES FIXTURES_REQUIRED "green_
 # carries rho g h1^2/2 within 5 %, the dry a0, deck and protection carry nothing.
 add_test(NAME run_green_water_still
          COMMAND greenmps run ${CMAKE_SOURCE_DIR}/cases/green-water-still.toml
-                 --out ${VAL}/green-water-still --threads 2)
+                 --out ${VAL}/green-water-still --threads 2 --overwrite)
 set_tests_properties(run_green_water_still PROPERTIES FIXTURES_SETUP green_water_still
                      LABELS validation TIMEOUT 900 PROCESSORS 2)
 add_test(NAME validate_green_water_still

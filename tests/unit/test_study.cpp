@@ -142,6 +142,11 @@ labels = ["c1"]
   std::ofstream(dir / "case.toml") << caseToToml(old);
   std::ofstream(dir / "provenance.json") << R"({"status": "completed"})";
   EXPECT_EQ(memberState(s, s.members[0], configs[0]), MemberState::complete);
+  // Other checkpoint intervals change no number (a resume accepts them too): the same case.
+  old.time.checkpoint_interval = 0.123;
+  old.time.checkpoint_wall_interval = 42.0;
+  std::ofstream(dir / "case.toml") << caseToToml(old);
+  EXPECT_EQ(memberState(s, s.members[0], configs[0]), MemberState::complete);
   old.time.end = 1.0;
   std::ofstream(dir / "case.toml") << caseToToml(old);
   EXPECT_EQ(memberState(s, s.members[0], configs[0]), MemberState::changed);

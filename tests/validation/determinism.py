@@ -18,7 +18,7 @@ def main():
     dirs = []
     for threads in (1, 2):
         out = os.path.join(work, f"threads{threads}")
-        cmd = [exe, "run", case, "--out", out, "--threads", str(threads)] + extra
+        cmd = [exe, "run", case, "--out", out, "--threads", str(threads), "--overwrite"] + extra
         r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         if r.returncode != 0:
             print(r.stdout)

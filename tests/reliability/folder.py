@@ -1,0 +1,144 @@
+#!/usr/bin/env python3
+"""The run folder keeps what it holds: a run is never written over unless asked.
+
+Runs CASE (a short dam break) into WORKDIR and checks, with the file contents compared byte
+for byte before and after:
+  again      a second `run` into a folder that holds a run exits 2, names --resume or
+             --overwrite, and leaves every file as it was;
+  overwrite  `run --overwrite` replaces it: the series are the new run's, no snapshot or
+             checkpoint of the earlier run is left;
+  in use     while a run is going, a second `run --overwrite` into its folder exits 2 and names
+             the process that holds it; the first run goes on unharmed (stopped by SIGINT);
+  resume     a `--resume` refused because a series is shorter than the checkpoint needs exits 2
+             naming the file, and leaves every file as it was (no .resume copy, the log, case
+             and provenance untouched).
+
+Usage: folder.py GREENMPS CASE.toml WORKDIR
+"""
+import hashlib
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+TIMEOUT = 120
+LOCK = ".greenmps.lock"
+
+
+def run(cmd):
+    return subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                          timeout=TIMEOUT)
+
+
+def contents(folder):
+    """{relative path: sha256} of every file under folder but the lock (its pid changes)."""
+    out = {}
+    for root, _, files in os.walk(folder):
+        for name in files:
+            path = os.path.join(root, name)
+            rel = os.path.relpath(path, folder)
+            if rel == LOCK:
+                continue
+            with open(path, "rb") as f:
+                out[rel] = hashlib.sha256(f.read()).hexdigest()
+    return out
+
+
+def rows(path):
+    with open(path) as f:
+        return len(f.read().splitlines()) - 1
+
+
+def main():
+    if len(sys.argv) != 4:
+        print(__doc__)
+        return 2
+    exe, case, work = sys.argv[1:]
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+    failures = []
+
+    def expect(ok, what):
+        print(("ok   " if ok else "FAIL ") + what)
+        if not ok:
+            failures.append(what)
+
+    base = [exe, "run", case, "--threads", "1"]
+    out = os.path.join(work, "run")
+    # 0.02 s at the case's 1 ms output interval: 21 rows; snapshots every 0.01 s: 3 of them.
+    first = run(base + ["--out", out, "--set", "time.end=0.02", "--set",
+                        "time.snapshot_interval=0.01", "--set", "time.checkpoint_interval=0.01"])
+    expect(first.returncode == 0, f"a first run completes (exit {first.returncode})")
+    series = os.path.join(out, "series", "front.csv")
+    before = contents(out)
+
+    again = run(base + ["--out", out, "--set", "time.end=0.01"])
+    expect(again.returncode == 2, f"again: a second run is refused (exit {again.returncode})")
+    expect("holds a run already (status completed, with a checkpoint)" in again.stderr and
+           "--resume continues it" in again.stderr and "--overwrite replaces it" in again.stderr,
+           "again: the message names the run, --resume and --overwrite: " + again.stderr.strip())
+    expect(contents(out) == before, "again: every file is as it was")
+
+    over = run(base + ["--out", out, "--overwrite", "--set", "time.end=0.005", "--set",
+                       "time.snapshot_interval=0.01"])
+    expect(over.returncode == 0, f"overwrite: the run completes (exit {over.returncode})")
+    expect(rows(series) == 6, f"overwrite: the series is the new run's (6 rows, {rows(series)})")
+    vtus = sorted(n for n in os.listdir(os.path.join(out, "vtk")) if n.endswith(".vtu"))
+    with open(os.path.join(out, "vtk", "particles.pvd")) as f:
+        pvd = f.read()
+    listed = sorted(n for n in vtus if f'file="{n}"' in pvd)
+    # The earlier run wrote particles_000000..000002 (t = 0, 0.01, 0.02); the new one ends at
+    # 0.005 s: every snapshot left is one its index lists, and _000002 is gone.
+    expect(vtus and vtus == listed and "particles_000002.vtu" not in vtus,
+           f"overwrite: only the new run's snapshots ({vtus}, listed {listed})")
+    expect(not os.listdir(os.path.join(out, "checkpoint")),
+           "overwrite: no checkpoint of the earlier run is left")
+    with open(os.path.join(out, "provenance.json")) as f:
+        prov = json.load(f)
+    expect(prov["status"] == "completed" and len(prov.get("segments", [])) <= 1,
+           "overwrite: provenance is the new run's alone")
+
+    busy = os.path.join(work, "busy")
+    proc = subprocess.Popen(base + ["--out", busy, "--set", "time.checkpoint_interval=0.01"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    state = os.path.join(busy, "checkpoint", "state.bin")
+    deadline = time.time() + 60
+    while not os.path.exists(state) and time.time() < deadline:
+        time.sleep(0.02)
+    second = run(base + ["--out", busy, "--overwrite", "--set", "time.end=0.01"])
+    expect(second.returncode == 2 and
+           f"is in use by another greenmps run (process {proc.pid})" in second.stderr,
+           f"in use: a second run is refused naming process {proc.pid} (exit "
+           f"{second.returncode}): " + second.stderr.strip())
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=TIMEOUT)
+    with open(os.path.join(busy, "provenance.json")) as f:
+        status = json.load(f)["status"]
+    expect(proc.returncode == 130 and status == "interrupted",
+           f"in use: the first run stops at the signal as usual (exit {proc.returncode}, "
+           f"{status})")
+
+    # A series cut to its header and one row: the checkpoint needs more.
+    front = os.path.join(busy, "series", "front.csv")
+    with open(front) as f:
+        lines = f.read().splitlines(keepends=True)
+    with open(front, "w") as f:
+        f.writelines(lines[:2])
+    before = contents(busy)
+    refused = run(base + ["--out", busy, "--resume"])
+    expect(refused.returncode == 2 and front in refused.stderr and
+           "the checkpoint needs" in refused.stderr,
+           f"resume: refused naming {front} (exit {refused.returncode}): " +
+           refused.stderr.strip())
+    expect(contents(busy) == before, "resume: every file is as it was")
+
+    for f in failures:
+        print("FAIL", f)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
