@@ -296,6 +296,19 @@ int runStudy(const Study& study, const StudyOptions& options) {
         states[it->member] = MemberState::resumable;
         std::fprintf(stderr, "%sstudy: %s interrupted (resumable)\n", tty ? "\r\033[K" : "",
                      m.name.c_str());
+      } else if (st != "failed" && code > 128) {
+        // Killed by a signal before its own handler could record it (a SIGTERM while the
+        // member was still building its particles, the kernel's OOM killer): not a failure of
+        // the run, which goes on from its checkpoint, or from the start, at the next call.
+        ++interrupted;
+        std::error_code ec;
+        const fs::path cp = memberFolder(study, m) / "checkpoint";
+        const bool resumable =
+            fs::exists(cp / "state.bin", ec) || fs::exists(cp / "previous.bin", ec);
+        states[it->member] = resumable ? MemberState::resumable : MemberState::missing;
+        std::fprintf(stderr, "%sstudy: %s stopped by signal %d (%s at the next call)\n",
+                     tty ? "\r\033[K" : "", m.name.c_str(), code - 128,
+                     resumable ? "resumed" : "run again");
       } else {
         ++failed;
         states[it->member] = MemberState::failed;

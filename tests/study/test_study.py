@@ -185,6 +185,30 @@ def main():
     check(r.returncode == 0 and names and same == names,
           f"resume: series byte-identical to the uninterrupted study ({len(same)}/{len(names)})")
 
+    # member killed: SIGKILL the member alone (as the OOM killer would; its pid is in its
+    # folder's lock file): the study calls it stopped by a signal, not failed, and the next
+    # call resumes it
+    alone = study_copy(os.path.join(work, "alone.toml"), "alone", os.path.join(work, "alone"),
+                       sets, ("0.3",))
+    proc = subprocess.Popen([exe, "study", alone, "--threads", "1", "--no-report"], cwd=work,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    member = os.path.join(work, "alone", "c4-none")
+    deadline = time.time() + TIMEOUT
+    while time.time() < deadline and proc.poll() is None and \
+            not os.path.exists(os.path.join(member, "checkpoint", "state.bin")):
+        time.sleep(0.05)
+    with open(os.path.join(member, ".greenmps.lock")) as f:
+        os.kill(int(f.read().strip()), signal.SIGKILL)
+    _, err = proc.communicate(timeout=TIMEOUT)
+    with open(os.path.join(work, "alone", "study.json")) as f:
+        state = json.load(f)["members"][0]["state"]
+    check(proc.returncode == 130 and "c4-none stopped by signal 9 (resumed at the next call)"
+          in err and "FAILED" not in err and state == "to resume",
+          f"member killed: not a failure (exit {proc.returncode}, state {state})", err[-300:])
+    r = run([exe, "study", alone, "--threads", "1", "--no-report"], work)
+    check(r.returncode == 0 and "resuming c4-none" in r.stderr and status(member) == "completed",
+          f"member killed: the next call resumes it and completes (exit {r.returncode})")
+
     # sigint: the study stops once its running member has, with members left unstarted
     two = study_copy(os.path.join(work, "sigint.toml"), "sigint", os.path.join(work, "sigint"),
                      sets)
