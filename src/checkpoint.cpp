@@ -327,6 +327,12 @@ void writeCheckpoint(const fs::path& dir, const CaseConfig& config, const RunSta
   fsyncPath(dir, O_RDONLY | O_DIRECTORY);
 }
 
+Checkpoint readCheckpointFile(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::exists(file, ec)) throw CheckpointError(file.string() + ": no such file");
+  return decode(readAll(file), file);
+}
+
 Checkpoint readCheckpoint(const fs::path& dir) {
   std::string first_error;
   for (const char* name : {"state.bin", "previous.bin"}) {

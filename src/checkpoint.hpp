@@ -75,6 +75,10 @@ void writeCheckpoint(const std::filesystem::path& dir, const CaseConfig& config,
 /// version, size or checksum). Throws CheckpointError when neither is usable.
 Checkpoint readCheckpoint(const std::filesystem::path& dir);
 
+/// Reads one checkpoint file (state.bin or previous.bin). Throws CheckpointError when it is
+/// missing or damaged.
+Checkpoint readCheckpointFile(const std::filesystem::path& file);
+
 /// Throws CheckpointError naming the first differing line when `config` is not the case
 /// that wrote `checkpoint`.
 void checkSameCase(const Checkpoint& checkpoint, const CaseConfig& config);

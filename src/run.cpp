@@ -187,7 +187,8 @@ class RunLoop {
   std::int64_t steps_begin_ = 0;
   int speed_jump_warnings_ = 0;
   bool tty_ = false;
-  int lock_fd_ = -1;  // DIR/.greenmps.lock, flock()ed while this run owns the folder
+  int lock_fd_ = -1;         // DIR/.greenmps.lock, flock()ed while this run owns the folder
+  std::string resume_note_;  // why the resume fell back to previous.bin, for log.txt
 };
 
 RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
@@ -203,7 +204,27 @@ RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
   if (options.resume) {
     resumed_ = readCheckpoint(dir_ / "checkpoint");
     checkSameCase(*resumed_, config);
-    checkSeriesResumable();
+    try {
+      checkSeriesResumable();
+    } catch (const CheckpointError& newest) {
+      // After a power cut the series may end before the newest checkpoint (only checkpoints
+      // are fsync'ed); the one before it may still fit them.
+      const fs::path previous = dir_ / "checkpoint" / "previous.bin";
+      if (resumed_->file == previous) throw;
+      try {
+        Checkpoint older = readCheckpointFile(previous);
+        checkSameCase(older, config);
+        resumed_ = std::move(older);
+        checkSeriesResumable();
+      } catch (const CheckpointError&) {
+        throw newest;
+      }
+      resume_note_ = std::string("the series end before ") +
+                     (dir_ / "checkpoint" / "state.bin").string() + " (" + newest.what() +
+                     "): resumed from " + previous.string() +
+                     " at t = " + std::to_string(resumed_->state.time) + " s instead";
+      std::fprintf(stderr, "greenmps: warning: %s\n", resume_note_.c_str());
+    }
   } else {
     refuseOrClearEarlierRun();
   }
@@ -336,6 +357,7 @@ void RunLoop::writeHeader() {
          << st_.steps << ": series kept to " << st_.samples << " rows, snapshots to "
          << st_.snapshot_index << "; command: " << options_.command_line << "\n"
          << "# threads: " << prov_.threads << "\n";
+    if (!resume_note_.empty()) log_ << "# warning: " << resume_note_ << "\n";
     if (!segments_problem.empty())
       log_ << "# the earlier segments' wall times are not known (" << segments_problem
            << "): provenance.json lists this segment only\n";

@@ -11,7 +11,10 @@ for byte before and after:
              the process that holds it; the first run goes on unharmed (stopped by SIGINT);
   resume     a `--resume` refused because a series is shorter than the checkpoint needs exits 2
              naming the file, and leaves every file as it was (no .resume copy, the log, case
-             and provenance untouched).
+             and provenance untouched);
+  fallback   with the series ending at the checkpoint before the newest (as a power cut can
+             leave them), the resume falls back to previous.bin, says so, and ends byte for
+             byte as an uninterrupted run.
 
 Usage: folder.py GREENMPS CASE.toml WORKDIR
 """
@@ -113,6 +116,15 @@ def main():
            f"is in use by another greenmps run (process {proc.pid})" in second.stderr,
            f"in use: a second run is refused naming process {proc.pid} (exit "
            f"{second.returncode}): " + second.stderr.strip())
+    # Past the second scheduled checkpoint (0.02 s) and short of the third, so that the signal's
+    # checkpoint (state.bin) needs more rows than the one before it (previous.bin, 0.02 s).
+    log = os.path.join(busy, "log.txt")
+    while time.time() < deadline and proc.poll() is None:
+        with open(log) as f:
+            steps = [line.split() for line in f if line[:1].isdigit()]
+        if steps and float(steps[-1][1]) > 0.025:
+            break
+        time.sleep(0.02)
     proc.send_signal(signal.SIGINT)
     proc.communicate(timeout=TIMEOUT)
     with open(os.path.join(busy, "provenance.json")) as f:
@@ -134,6 +146,32 @@ def main():
            f"resume: refused naming {front} (exit {refused.returncode}): " +
            refused.stderr.strip())
     expect(contents(busy) == before, "resume: every file is as it was")
+
+    # As after a power cut: the series hold the rows up to the checkpoint before the newest
+    # (only checkpoints are fsync'ed). The resume falls back to previous.bin and ends byte for
+    # byte as the uninterrupted run.
+    with open(os.path.join(busy, "log.txt")) as f:
+        marks = [float(line.split("at t=")[1].split()[0]) for line in f
+                 if line.startswith("# checkpoint (")]
+    kept = [lines[0]] + [l for l in lines[1:] if float(l.split(",")[0]) <= marks[-2] + 1e-12]
+    with open(front, "w") as f:
+        f.writelines(kept)
+    fallback = run(base + ["--out", busy, "--resume"])
+    with open(os.path.join(busy, "log.txt")) as f:
+        log = f.read()
+    expect(len(marks) >= 2 and 0.02 - 1e-9 <= marks[-2] < marks[-1] < 0.03,
+           f"fallback: the two checkpoints lie at 0.02 s and after ({marks})")
+    expect(fallback.returncode == 0 and "resumed from" in fallback.stderr and
+           "previous.bin" in fallback.stderr and "# warning: the series end before" in log,
+           f"fallback: resumed from previous.bin (exit {fallback.returncode}): " +
+           fallback.stderr.strip()[-300:])
+    reference = os.path.join(work, "reference")
+    whole = run(base + ["--out", reference, "--set", "time.checkpoint_interval=0.01"])
+    names = sorted(os.listdir(os.path.join(reference, "series")))
+    same = [n for n in names if open(os.path.join(reference, "series", n), "rb").read() ==
+            open(os.path.join(busy, "series", n), "rb").read()]
+    expect(whole.returncode == 0 and names and same == names,
+           f"fallback: series byte-identical to the uninterrupted run ({len(same)}/{len(names)})")
 
     for f in failures:
         print("FAIL", f)
