@@ -582,9 +582,13 @@ void RunLoop::finish(double wall) {
   if (summary_.status == "failed") {
     log_ << "# run failed: " << summary_.reason << "\n";
     try {
-      snapshot(st_.time);  // the state at the moment the run stopped
-      log_ << "# snapshot of the failed state: vtk/particles_"
-           << format("%06.0f", static_cast<double>(st_.snapshot_index - 1)) << ".vtu\n";
+      if (config_.output.vtk) {
+        snapshot(st_.time);  // the state at the moment the run stopped
+        log_ << "# snapshot of the failed state: vtk/particles_"
+             << format("%06.0f", static_cast<double>(st_.snapshot_index - 1)) << ".vtu\n";
+      } else {
+        log_ << "# no snapshot of the failed state: output.vtk = false\n";
+      }
     } catch (const std::exception& e) {
       log_ << "# the failure snapshot could not be written: " << e.what() << "\n";
     }

@@ -106,6 +106,14 @@ void writeManifest(const Study& study, const std::vector<MemberState>& states) {
   {
     std::ofstream out(tmp);
     out << j.dump(2) << "\n";
+    out.flush();
+    if (!out) {
+      std::error_code ignored;
+      fs::remove(tmp, ignored);
+      // The earlier study.json stays whole; the members' own folders hold their states.
+      throw std::runtime_error(tmp.string() +
+                               ": write failed (disk full?): " + std::strerror(errno));
+    }
   }
   fs::rename(tmp, study.output / "study.json");
 }
