@@ -68,6 +68,7 @@ add_library(greenmps_core
   src/output.cpp
   src/resume.cpp
   src/run.cpp
+  src/folder_lock.cpp
   src/study.cpp
   src/study_run.cpp
   src/study_slurm.cpp

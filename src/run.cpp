@@ -3,9 +3,7 @@
 // run with a diagnosis.
 #include "run.hpp"
 
-#include <fcntl.h>
 #include <omp.h>
-#include <sys/file.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -22,6 +20,7 @@
 #include "case_loader.hpp"
 #include "checkpoint.hpp"
 #include "diagnose.hpp"
+#include "folder_lock.hpp"
 #include "geometry.hpp"
 #include "output.hpp"
 #include "parallel.hpp"
@@ -120,13 +119,10 @@ bool due(double t, double interval, double dt, std::int64_t& next) {
 class RunLoop {
  public:
   RunLoop(const CaseConfig& config, const RunOptions& options);
-  ~RunLoop();
-  RunLoop(const RunLoop&) = delete;
-  RunLoop& operator=(const RunLoop&) = delete;
   RunSummary run();
 
  private:
-  void lockFolder();
+  FolderLock lock_;  // first: DIR/.greenmps.lock is held before anything in DIR is read
   void refuseOrClearEarlierRun() const;
   void checkSeriesResumable() const;
   void openFolder();
@@ -187,19 +183,19 @@ class RunLoop {
   std::int64_t steps_begin_ = 0;
   int speed_jump_warnings_ = 0;
   bool tty_ = false;
-  int lock_fd_ = -1;         // DIR/.greenmps.lock, flock()ed while this run owns the folder
   std::string resume_note_;  // why the resume fell back to previous.bin, for log.txt
 };
 
 RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
-    : config_(config),
+    : lock_(options.out_dir, ".greenmps.lock", "run",
+            "wait for it to end, or give this run another --out"),
+      config_(config),
       options_(options),
       tc_(config.time),
       dir_(options.out_dir),
       l0_(config.particles.spacing),
       adapt_(config.time.courant_action == "adapt") {
   setThreadCount(options.threads);
-  lockFolder();
   // Everything that can refuse a run or a resume is checked before a file is touched.
   if (options.resume) {
     resumed_ = readCheckpoint(dir_ / "checkpoint");
@@ -236,32 +232,6 @@ RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
   hi_ = Vec<2>(st_.domain_hi[0], st_.domain_hi[1]);
   summary_.particles = static_cast<std::size_t>(st_.initial_total);
   summary_.status = "completed";
-}
-
-RunLoop::~RunLoop() {
-  if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the flock
-}
-
-void RunLoop::lockFolder() {
-  fs::create_directories(dir_);
-  const fs::path lock = dir_ / ".greenmps.lock";
-  lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (lock_fd_ < 0)
-    throw CheckpointError("cannot use " + dir_.string() + " as a run folder: " + lock.string() +
-                          ": " + std::strerror(errno));
-  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
-    char pid[32] = {0};
-    const ssize_t n = ::pread(lock_fd_, pid, sizeof pid - 1, 0);
-    std::string who = n > 0 ? std::string(pid, static_cast<std::size_t>(n)) : "?";
-    while (!who.empty() && (who.back() == '\n' || who.back() == ' ')) who.pop_back();
-    throw CheckpointError(dir_.string() + " is in use by another greenmps run (process " + who +
-                          "): wait for it to end, or give this run another --out");
-  }
-  const std::string pid = std::to_string(::getpid()) + "\n";
-  if (::ftruncate(lock_fd_, 0) != 0 ||
-      ::pwrite(lock_fd_, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
-    // The pid is only for the message above; the lock holds without it.
-  }
 }
 
 void RunLoop::refuseOrClearEarlierRun() const {

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -20,6 +21,7 @@
 
 #include "case_loader.hpp"
 #include "estimate.hpp"
+#include "folder_lock.hpp"
 #include "study.hpp"
 #include "version.hpp"
 
@@ -173,6 +175,14 @@ int runStudy(const Study& study, const StudyOptions& options) {
   }
   if (options.list) return 0;
 
+  // One study process at a time launches the members of a folder: a second one would start
+  // the same members (refused by their run folders' locks) and record them as failed. Slurm's
+  // array tasks (--member-index) each run one member of their own and take no study lock.
+  std::optional<FolderLock> lock;
+  if (options.member_index < 0) {
+    lock.emplace(study.output, ".greenmps-study.lock", "study",
+                 "wait for it to end (its members are running), or stop it first");
+  }
   fs::create_directories(study.output / "logs");
   writeManifest(study, states);
   const std::string exe = greenmpsExecutable(options.executable);

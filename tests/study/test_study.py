@@ -197,6 +197,11 @@ def main():
     while time.time() < deadline and proc.poll() is None and \
             not os.path.exists(os.path.join(member, "checkpoint", "state.bin")):
         time.sleep(0.05)
+    # While it runs, a second study on its folder is refused before it launches anything.
+    second = run([exe, "study", alone, "--threads", "1", "--no-report"], work)
+    check(second.returncode == 2 and f"is in use by another greenmps study (process {proc.pid})"
+          in second.stderr, f"study in use: a second study refused (exit {second.returncode})",
+          second.stderr[-300:])
     with open(os.path.join(member, ".greenmps.lock")) as f:
         os.kill(int(f.read().strip()), signal.SIGKILL)
     _, err = proc.communicate(timeout=TIMEOUT)

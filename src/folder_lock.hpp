@@ -1,0 +1,26 @@
+// An advisory lock on a folder: one greenmps process at a time writes a run folder (or runs a
+// study's members). flock() on a file in the folder, held while the object lives and released
+// by the kernel when the process ends in any way, so a killed process leaves no stale lock.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+namespace greenmps {
+
+class FolderLock {
+ public:
+  /// Creates `folder` if needed and locks `folder/name`; the lock file holds this process's
+  /// id. Throws CheckpointError "FOLDER is in use by another greenmps WHAT (process N): HINT"
+  /// when another process holds it, or naming the file when it cannot be opened.
+  FolderLock(const std::filesystem::path& folder, const std::string& name, const std::string& what,
+             const std::string& hint);
+  ~FolderLock();
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+}  // namespace greenmps
