@@ -135,6 +135,16 @@ void printBuiltGreenWater(const greenmps::CaseConfig& config, const greenmps::Pa
 int checkVerb(const std::string& case_path, const std::vector<std::string>& overrides,
               const std::string& out, const MemoryGuard& guard) {
   const greenmps::CaseConfig config = greenmps::loadCase(case_path, overrides);
+  const std::filesystem::path dir =
+      out.empty() ? std::filesystem::path("runs") / config.name : std::filesystem::path(out);
+  std::error_code ec;
+  if (std::filesystem::exists(dir / "provenance.json", ec)) {
+    // The default folder of `check` is the one `run` uses: its case.toml is the run's record.
+    throw greenmps::CheckpointError(dir.string() +
+                                    " holds a run, whose case.toml check would replace: give "
+                                    "check another --out (e.g. --out " +
+                                    (dir.string() + "-check") + ")");
+  }
   const greenmps::ResourceEstimate e = guardResources(config, guard);
   const greenmps::Particles<2> p = greenmps::buildParticles(config);
   const greenmps::ParticleCounts c = greenmps::countParticles(p);
@@ -172,8 +182,6 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
       "particle-steps/s per thread, conservative)\n",
       particle_steps / (greenmps::kParticleStepsPerThreadSecond * threads), threads, particle_steps,
       greenmps::kParticleStepsPerThreadSecond);
-  const std::filesystem::path dir =
-      out.empty() ? std::filesystem::path("runs") / config.name : std::filesystem::path(out);
   std::filesystem::create_directories(dir);
   greenmps::writeVtu<2>(dir / "initial.vtu", p, 0.0);
   {

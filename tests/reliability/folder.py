@@ -4,7 +4,8 @@
 Runs CASE (a short dam break) into WORKDIR and checks, with the file contents compared byte
 for byte before and after:
   again      a second `run` into a folder that holds a run exits 2, names --resume or
-             --overwrite, and leaves every file as it was;
+             --overwrite, and leaves every file as it was; so does `check` there (whose
+             case.toml would replace the run's);
   overwrite  `run --overwrite` replaces it: the series are the new run's, no snapshot or
              checkpoint of the earlier run is left;
   in use     while a run is going, a second `run --overwrite` into its folder exits 2 and names
@@ -84,6 +85,10 @@ def main():
            "--resume continues it" in again.stderr and "--overwrite replaces it" in again.stderr,
            "again: the message names the run, --resume and --overwrite: " + again.stderr.strip())
     expect(contents(out) == before, "again: every file is as it was")
+    check = run([exe, "check", case, "--out", out])
+    expect(check.returncode == 2 and "holds a run, whose case.toml check would replace" in
+           check.stderr and contents(out) == before,
+           f"check: refused in a run folder, every file as it was (exit {check.returncode})")
 
     over = run(base + ["--out", out, "--overwrite", "--set", "time.end=0.005", "--set",
                        "time.snapshot_interval=0.01"])
