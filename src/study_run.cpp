@@ -238,6 +238,7 @@ int runStudy(const Study& study, const StudyOptions& options) {
   int completed = 0, interrupted = 0;
   double last_progress = -1e9;
   bool forwarded = false;
+  std::string spawn_error;  // a member that could not be started: launch no more
   const bool tty = isatty(STDERR_FILENO) != 0;
   std::fprintf(stderr,
                "study %s: %zu member(s) to run, %d complete, %d failed; %d job(s) x %d thread(s)\n",
@@ -245,7 +246,8 @@ int runStudy(const Study& study, const StudyOptions& options) {
 
   // After a signal nothing more is launched: the loop ends once the running members have
   // stopped, even with members not started (they stay "to run" for the next call).
-  while ((next < queue.size() && !g_study_signal.load()) || !running.empty()) {
+  while ((next < queue.size() && !g_study_signal.load() && spawn_error.empty()) ||
+         !running.empty()) {
     const int sig = g_study_signal.load();
     if (sig && !forwarded) {
       // Stop launching; let every running member checkpoint and stop (run handles the signal).
@@ -256,7 +258,8 @@ int runStudy(const Study& study, const StudyOptions& options) {
                    "to resume them\n",
                    sig);
     }
-    while (!sig && next < queue.size() && running.size() < static_cast<std::size_t>(jobs)) {
+    while (!sig && spawn_error.empty() && next < queue.size() &&
+           running.size() < static_cast<std::size_t>(jobs)) {
       const std::size_t i = queue[next++];
       const StudyMember& m = study.members[i];
       const fs::path dir = memberFolder(study, m);
@@ -284,7 +287,13 @@ int runStudy(const Study& study, const StudyOptions& options) {
       const int rc = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), environ);
       posix_spawn_file_actions_destroy(&fa);
       if (rc != 0) {
-        throw std::runtime_error("cannot start " + exe + ": " + std::strerror(rc));
+        // (e.g. the binary being rebuilt): the members already running are seen to their end
+        // and recorded; this one and the rest stay "to run" for the next call.
+        --next;
+        spawn_error = "cannot start " + exe + ": " + std::strerror(rc);
+        std::fprintf(stderr, "%sstudy: %s; no more members are started\n", tty ? "\r\033[K" : "",
+                     spawn_error.c_str());
+        break;
       }
       running.push_back({i, pid, end_time[i], start_fraction[i]});
       std::fprintf(stderr, "%sstudy: %s %s (log %s)\n", tty ? "\r\033[K" : "",
@@ -373,6 +382,9 @@ int runStudy(const Study& study, const StudyOptions& options) {
                "interrupted, %zu not started; %s\n",
                tty ? "\r\033[K" : "", study.name.c_str(), completed, skipped, failed, interrupted,
                not_started, clock(elapsed()).c_str());
+  if (!spawn_error.empty())
+    throw std::runtime_error(spawn_error + " (" + std::to_string(not_started) +
+                             " member(s) not started)");
   if (g_study_signal.load() || interrupted > 0 || not_started > 0) return 130;
   int rc = failed > 0 ? 3 : 0;
   if (options.report && options.member_index < 0) {

@@ -3,6 +3,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <stdexcept>
 #include <string>
 
 #include "case_loader.hpp"
@@ -151,6 +153,37 @@ labels = ["c1"]
   std::ofstream(dir / "case.toml") << caseToToml(old);
   EXPECT_EQ(memberState(s, s.members[0], configs[0]), MemberState::changed);
   fs::remove_all(s.output);
+}
+
+TEST(Study, AMemberThatCannotBeStartedStopsTheLaunchesAndIsLeftToRun) {
+  // posix_spawn of a binary that is not there (as while it is being rebuilt): an error
+  // naming it and the members not started, whose folders stay "to run" in study.json.
+  const fs::path out = fs::temp_directory_path() / "greenmps-test-study-spawn";
+  const Study s = parse("output = \"" + out.string() + R"("
+set = ["green_water.resolution=16", "time.end=0.001"]
+[[matrix]]
+[[matrix.axis]]
+key = "green_water.h0"
+values = [0.171, 0.3]
+labels = ["c1", "c4"]
+)");
+  fs::remove_all(out);
+  StudyOptions options;
+  options.executable = (out / "no-such-greenmps").string();
+  options.report = false;
+  try {
+    runStudy(s, options);
+    ADD_FAILURE() << "runStudy returned";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot start " + options.executable), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("(2 member(s) not started)"), std::string::npos)
+        << e.what();
+  }
+  std::ifstream manifest(out / "study.json");
+  const std::string text((std::istreambuf_iterator<char>(manifest)), {});
+  EXPECT_EQ(text.find("\"failed\""), std::string::npos) << text;
+  fs::remove_all(out);
 }
 
 TEST(Study, SelectionByGlob) {
