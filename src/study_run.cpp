@@ -209,7 +209,10 @@ int runStudy(const Study& study, const StudyOptions& options) {
       std::string reason;
       runStatus(memberFolder(study, m), &reason);
       ++failed;
-      std::fprintf(stderr, "study: %s failed earlier (%s): not rerun; delete %s to run it again\n",
+      std::fprintf(stderr,
+                   "study: %s failed earlier (%s): not rerun; delete %s to run it again (or, "
+                   "when the failure was not the run's own, a full disk, continue it: the "
+                   "command_line of its provenance.json with --resume)\n",
                    m.name.c_str(), reason.c_str(), memberFolder(study, m).string().c_str());
     } else {
       queue.push_back(i);
@@ -272,7 +275,11 @@ int runStudy(const Study& study, const StudyOptions& options) {
       }
       // Not resumable: nothing there, or a run killed before its first checkpoint, which
       // this one replaces (a complete, failed or changed member is never launched).
-      args.emplace_back(resume ? "--resume" : "--overwrite");
+      std::error_code ec;
+      if (resume)
+        args.emplace_back("--resume");
+      else if (fs::exists(dir / "provenance.json", ec))
+        args.emplace_back("--overwrite");
       std::vector<char*> argv;
       argv.reserve(args.size() + 1);
       for (auto& a : args) argv.push_back(a.data());

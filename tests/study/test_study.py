@@ -185,6 +185,32 @@ def main():
     check(r.returncode == 0 and names and same == names,
           f"resume: series byte-identical to the uninterrupted study ({len(same)}/{len(names)})")
 
+    # killed before its first checkpoint: the next call starts the member again over its
+    # folder (run --overwrite), since a run folder is otherwise never written over
+    early_sets = [x for x in sets if not x.startswith("time.checkpoint_interval")] + \
+        ["time.checkpoint_interval=100"]
+    early = study_copy(os.path.join(work, "early.toml"), "early", os.path.join(work, "early"),
+                       early_sets, ("0.3",))
+    proc = subprocess.Popen([exe, "study", early, "--threads", "1", "--no-report"], cwd=work,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    member = os.path.join(work, "early", "c4-none")
+    deadline = time.time() + TIMEOUT
+    while time.time() < deadline and proc.poll() is None:
+        if os.path.exists(os.path.join(member, "series", "wall_a0.csv")) and \
+                os.path.getsize(os.path.join(member, "series", "wall_a0.csv")) > 300:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    cp = os.path.join(member, "checkpoint")
+    check(status(member) == "running" and not (os.path.isdir(cp) and os.listdir(cp)),
+          "early: killed before its first checkpoint (status running, no checkpoint)")
+    r = run([exe, "study", early, "--threads", "1", "--no-report"], work)
+    check(r.returncode == 0 and "starting c4-none" in r.stderr and status(member) == "completed",
+          f"early: the next call runs it again and completes (exit {r.returncode})",
+          r.stderr[-300:])
+
     # member killed: SIGKILL the member alone (as the OOM killer would; its pid is in its
     # folder's lock file): the study calls it stopped by a signal, not failed, and the next
     # call resumes it
