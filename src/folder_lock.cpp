@@ -38,6 +38,14 @@ FolderLock::FolderLock(const std::filesystem::path& folder, const std::string& n
   }
 }
 
+bool FolderLock::heldByAnother(const std::filesystem::path& folder, const std::string& name) {
+  const int fd = ::open((folder / name).c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool held = ::flock(fd, LOCK_SH | LOCK_NB) != 0 && errno == EWOULDBLOCK;
+  ::close(fd);  // releases the shared lock if it was taken
+  return held;
+}
+
 FolderLock::~FolderLock() {
   if (fd_ >= 0) ::close(fd_);
 }

@@ -16,6 +16,10 @@ class FolderLock {
   FolderLock(const std::filesystem::path& folder, const std::string& name, const std::string& what,
              const std::string& hint);
   ~FolderLock();
+
+  /// Whether a process holds the lock `folder/name` now (a run going in a run folder); false
+  /// when the file is missing or nobody holds it.
+  static bool heldByAnother(const std::filesystem::path& folder, const std::string& name);
   FolderLock(const FolderLock&) = delete;
   FolderLock& operator=(const FolderLock&) = delete;
 

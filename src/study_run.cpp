@@ -160,8 +160,10 @@ int runStudy(const Study& study, const StudyOptions& options) {
       const StudyMember& m = study.members[selected[k]];
       std::string sets;
       for (const auto& [key, value] : m.values) sets += " " + key + "=" + value;
-      std::printf("%4zu  %-32s %-10s%s\n", k, m.name.c_str(), stateName(states[selected[k]]),
-                  sets.c_str());
+      // A member whose run holds its folder's lock is running now (this study or another).
+      const bool now = FolderLock::heldByAnother(memberFolder(study, m), ".greenmps.lock");
+      std::printf("%4zu  %-32s %-10s%s\n", k, m.name.c_str(),
+                  now ? "running" : stateName(states[selected[k]]), sets.c_str());
     }
   }
   if (!changed.empty()) {

@@ -29,6 +29,7 @@ import glob
 import json
 import os
 import shutil
+import re
 import signal
 import subprocess
 import sys
@@ -228,6 +229,9 @@ def main():
     check(second.returncode == 2 and f"is in use by another greenmps study (process {proc.pid})"
           in second.stderr, f"study in use: a second study refused (exit {second.returncode})",
           second.stderr[-300:])
+    listed = run([exe, "study", alone, "--list"], work)
+    check(listed.returncode == 0 and re.search(r"c4-none\s+running", listed.stdout),
+          "study in use: --list shows the member running now", listed.stdout[-300:])
     with open(os.path.join(member, ".greenmps.lock")) as f:
         os.kill(int(f.read().strip()), signal.SIGKILL)
     _, err = proc.communicate(timeout=TIMEOUT)
