@@ -53,14 +53,18 @@ greenmps::ResourceEstimate guardResources(const greenmps::CaseConfig& config,
   return e;
 }
 
+/// The folder of `run` and `check`: --out, else runs/<case name> (SPEC §7).
+std::filesystem::path runFolder(const greenmps::CaseConfig& config, const std::string& out) {
+  return out.empty() ? std::filesystem::path("runs") / config.name : std::filesystem::path(out);
+}
+
 int runVerb(const std::string& case_path, const std::vector<std::string>& overrides,
             const std::string& out, int threads, const std::string& command_line, bool resume,
             bool overwrite, const MemoryGuard& guard) {
   const greenmps::CaseConfig config = greenmps::loadCase(case_path, overrides);
   guardResources(config, guard);
   greenmps::RunOptions options;
-  options.out_dir =
-      out.empty() ? std::filesystem::path("runs") / config.name : std::filesystem::path(out);
+  options.out_dir = runFolder(config, out);
   options.threads = threads;
   options.command_line = command_line;
   options.resume = resume;
@@ -135,8 +139,7 @@ void printBuiltGreenWater(const greenmps::CaseConfig& config, const greenmps::Pa
 int checkVerb(const std::string& case_path, const std::vector<std::string>& overrides,
               const std::string& out, const MemoryGuard& guard) {
   const greenmps::CaseConfig config = greenmps::loadCase(case_path, overrides);
-  const std::filesystem::path dir =
-      out.empty() ? std::filesystem::path("runs") / config.name : std::filesystem::path(out);
+  const std::filesystem::path dir = runFolder(config, out);
   std::error_code ec;
   if (std::filesystem::exists(dir / "provenance.json", ec)) {
     // The default folder of `check` is the one `run` uses: its case.toml is the run's record.

@@ -333,17 +333,16 @@ Checkpoint readCheckpointFile(const fs::path& file) {
   return decode(readAll(file), file);
 }
 
+bool hasCheckpoint(const fs::path& dir) {
+  std::error_code ec;
+  return fs::exists(dir / "state.bin", ec) || fs::exists(dir / "previous.bin", ec);
+}
+
 Checkpoint readCheckpoint(const fs::path& dir) {
   std::string first_error;
   for (const char* name : {"state.bin", "previous.bin"}) {
-    const fs::path file = dir / name;
-    std::error_code ec;
-    if (!fs::exists(file, ec)) {
-      if (first_error.empty()) first_error = file.string() + ": no such file";
-      continue;
-    }
     try {
-      return decode(readAll(file), file);
+      return readCheckpointFile(dir / name);
     } catch (const CheckpointError& e) {
       if (first_error.empty()) first_error = e.what();
     }

@@ -75,6 +75,10 @@ void writeCheckpoint(const std::filesystem::path& dir, const CaseConfig& config,
 /// version, size or checksum). Throws CheckpointError when neither is usable.
 Checkpoint readCheckpoint(const std::filesystem::path& dir);
 
+/// Whether DIR holds a checkpoint file (state.bin or previous.bin) to resume from; whether it
+/// is usable, readCheckpoint says.
+bool hasCheckpoint(const std::filesystem::path& dir);
+
 /// Reads one checkpoint file (state.bin or previous.bin). Throws CheckpointError when it is
 /// missing or damaged.
 Checkpoint readCheckpointFile(const std::filesystem::path& file);

@@ -239,8 +239,7 @@ void RunLoop::refuseOrClearEarlierRun() const {
   if (!fs::exists(dir_ / "provenance.json", ec)) return;
   if (!options_.overwrite) {
     std::string status = runStatus(dir_);
-    const bool resumable = fs::exists(dir_ / "checkpoint" / "state.bin", ec) ||
-                           fs::exists(dir_ / "checkpoint" / "previous.bin", ec);
+    const bool resumable = hasCheckpoint(dir_ / "checkpoint");
     throw CheckpointError(dir_.string() + " holds a run already (status " +
                           (status.empty() ? "?" : status) +
                           (resumable ? ", with a checkpoint" : "") +

@@ -352,12 +352,7 @@ MemberState memberState(const Study& study, const StudyMember& member, const Cas
   }
   if (status == "completed") return MemberState::complete;
   if (status == "failed") return MemberState::failed;
-  std::error_code ec;
-  if (fs::exists(dir / "checkpoint" / "state.bin", ec) ||
-      fs::exists(dir / "checkpoint" / "previous.bin", ec)) {
-    return MemberState::resumable;
-  }
-  return MemberState::missing;
+  return hasCheckpoint(dir / "checkpoint") ? MemberState::resumable : MemberState::missing;
 }
 
 std::vector<std::size_t> selectMembers(const Study& study, const std::vector<std::string>& only) {

@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "case_loader.hpp"
+#include "checkpoint.hpp"
 #include "estimate.hpp"
 #include "folder_lock.hpp"
 #include "study.hpp"
@@ -337,10 +338,7 @@ int runStudy(const Study& study, const StudyOptions& options) {
         // member was still building its particles, the kernel's OOM killer): not a failure of
         // the run, which goes on from its checkpoint, or from the start, at the next call.
         ++interrupted;
-        std::error_code ec;
-        const fs::path cp = memberFolder(study, m) / "checkpoint";
-        const bool resumable =
-            fs::exists(cp / "state.bin", ec) || fs::exists(cp / "previous.bin", ec);
+        const bool resumable = hasCheckpoint(memberFolder(study, m) / "checkpoint");
         states[it->member] = resumable ? MemberState::resumable : MemberState::missing;
         std::fprintf(stderr, "%sstudy: %s stopped by signal %d (%s at the next call)\n",
                      tty ? "\r\033[K" : "", m.name.c_str(), code - 128,
