@@ -311,6 +311,9 @@ int cliMain(int argc, char** argv) {
   } catch (const greenmps::CheckpointError& e) {
     std::fprintf(stderr, "greenmps: %s\n", e.what());
     return 2;
+  } catch (const greenmps::RunNotRecorded& e) {  // the exit code of how it ended, as recorded
+    std::fprintf(stderr, "greenmps: error: %s\n", e.what());
+    return e.status == "failed" ? 3 : e.status == "interrupted" ? 130 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "greenmps: error: %s\n", e.what());
     return 1;

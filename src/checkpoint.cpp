@@ -298,6 +298,8 @@ void writeCheckpoint(const fs::path& dir, const CaseConfig& config, const RunSta
   const fs::path previous = dir / "previous.bin";
   auto fail = [&](const std::string& what) {
     const std::string why = std::strerror(errno);
+    std::error_code ignored;
+    fs::remove(tmp, ignored);  // a part-written file would only hold the space a full disk lacks
     throw CheckpointError(tmp.string() + ": " + what + ": " + why);
   };
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);

@@ -297,7 +297,7 @@ void PvdIndex::write() const {
 
 SeriesWriter::SeriesWriter(const std::filesystem::path& path,
                            const std::vector<std::string>& columns)
-    : columns_(columns.size()) {
+    : columns_(columns.size()), path_(path) {
   file_ = std::fopen(path.c_str(), "w");
   if (!file_) throw std::runtime_error(path.string() + ": cannot open for writing: " + errnoText());
   std::string header = "time [s]";
@@ -316,7 +316,9 @@ SeriesWriter::~SeriesWriter() {
 }
 
 SeriesWriter::SeriesWriter(SeriesWriter&& other) noexcept
-    : file_(std::exchange(other.file_, nullptr)), columns_(other.columns_) {}
+    : file_(std::exchange(other.file_, nullptr)),
+      columns_(other.columns_),
+      path_(std::move(other.path_)) {}
 
 void SeriesWriter::write(double time, const std::vector<double>& values) {
   if (!file_) throw std::logic_error("SeriesWriter::write on a moved-from writer");
@@ -327,7 +329,7 @@ void SeriesWriter::write(double time, const std::vector<double>& values) {
   for (double v : values) row += "," + formatNumber(v);
   row += "\n";
   if (std::fputs(row.c_str(), file_) < 0 || std::fflush(file_) != 0)
-    throw std::runtime_error("SeriesWriter: write failed: " + errnoText());
+    throw std::runtime_error(path_.string() + ": write failed: " + errnoText());
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -54,6 +54,7 @@ class SeriesWriter {
  private:
   std::FILE* file_ = nullptr;
   std::size_t columns_ = 0;
+  std::filesystem::path path_;  // for the error that names it
 };
 
 /// One stretch of a run by one process: the fresh start, or a --resume up to its end or its

@@ -180,6 +180,7 @@ class RunLoop {
   Vec<2> lo_, hi_;
   double wall0_ = 0.0, last_progress_ = 0.0, last_checkpoint_wall_ = 0.0;
   double t_begin_ = 0.0;
+  double checkpoint_time_ = -1.0;  // simulated time of the newest checkpoint; < 0: none yet
   std::int64_t steps_begin_ = 0;
   int speed_jump_warnings_ = 0;
   bool tty_ = false;
@@ -198,6 +199,9 @@ RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
   setThreadCount(options.threads);
   // Everything that can refuse a run or a resume is checked before a file is touched.
   if (options.resume) {
+    if (!hasCheckpoint(dir_ / "checkpoint"))
+      throw CheckpointError(dir_.string() + " has no checkpoint to resume from (the run stopped " +
+                            "before its first, or none was written): --overwrite starts it again");
     resumed_ = readCheckpoint(dir_ / "checkpoint");
     checkSameCase(*resumed_, config);
     try {
@@ -378,6 +382,7 @@ void RunLoop::checkpoint(const char* why) {
     st_.solver_time = solver_->time();
     writeCheckpoint(dir_ / "checkpoint", config_, st_, p_, solver_->neighbours().origin(),
                     solver_->coarseState());
+    checkpoint_time_ = st_.time;
     log_ << "# checkpoint (" << why << ") at t=" << st_.time << " s, step " << st_.steps << "\n";
   } catch (const std::exception& e) {
     // The previous checkpoint survives; the run goes on.
@@ -409,17 +414,18 @@ RunSummary RunLoop::run() {
   g_signal.store(0);
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
-  if (!resumed_) {
-    sample(0.0);
-    if (tc_.snapshot_interval > 0) snapshot(0.0);
-  }
   wall0_ = last_progress_ = omp_get_wtime();
   last_checkpoint_wall_ = wall0_;
   t_begin_ = st_.time;
   steps_begin_ = st_.steps;
   tty_ = isatty(STDERR_FILENO) != 0;
+  if (resumed_) checkpoint_time_ = st_.time;
   const double eps = 1e-9 * tc_.step;
   try {
+    if (!resumed_) {
+      sample(0.0);
+      if (tc_.snapshot_interval > 0) snapshot(0.0);
+    }
     while (st_.time < tc_.end - eps) {
       if (g_signal.load() != 0) {
         summary_.status = "interrupted";
@@ -431,7 +437,15 @@ RunSummary RunLoop::run() {
       if (!advance()) break;
     }
   } catch (const std::exception& e) {
-    fail(std::string("error at t = ") + std::to_string(st_.time) + " s: " + e.what());
+    // Not the flow's failure but the machine's (a full disk, an unwritable file): the state
+    // of the last checkpoint is whole, and a resume once the cause is fixed loses nothing.
+    fail(std::string("error at t = ") + std::to_string(st_.time) + " s: " + e.what() +
+         (checkpoint_time_ >= 0.0
+              ? "; the checkpoint at t = " + std::to_string(checkpoint_time_) +
+                    " s is kept: once the cause is fixed (e.g. space freed), greenmps run "
+                    "--resume continues from it"
+              : "; no checkpoint was written yet: once the cause is fixed, greenmps run "
+                "--overwrite starts it again"));
   }
   if (options_.progress && tty_) std::fprintf(stderr, "\n");
   std::signal(SIGINT, SIG_DFL);
@@ -597,10 +611,12 @@ void RunLoop::finish(double wall) {
   } catch (const std::exception& e) {
     log_ << "# provenance.json could not be written: " << e.what() << "\n";
     log_.flush();
-    throw std::runtime_error("the run ended " + summary_.status +
-                             " at t = " + std::to_string(st_.time) +
-                             " s, but provenance.json still says running: " + e.what() +
-                             " (series and log.txt are kept)");
+    throw RunNotRecorded("the run ended " + summary_.status +
+                             (summary_.reason.empty() ? " at t = " + std::to_string(st_.time) + " s"
+                                                      : ": " + summary_.reason + ";") +
+                             " provenance.json still says running: " + e.what() +
+                             " (the series and log.txt are kept)",
+                         summary_.status);
   }
 }
 

@@ -2,7 +2,9 @@
 #pragma once
 
 #include <filesystem>
+#include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "case_config.hpp"
 #include "particles.hpp"
@@ -28,9 +30,19 @@ struct RunSummary {
   std::size_t particles = 0;
 };
 
+/// A run that ended (completed, failed or interrupted) but could not record it in its
+/// provenance.json, which still says "running" (e.g. a full disk). `status` is how it ended.
+class RunNotRecorded : public std::runtime_error {
+ public:
+  RunNotRecorded(const std::string& what, std::string ended)
+      : std::runtime_error(what), status(std::move(ended)) {}
+  std::string status;
+};
+
 /// Runs the case into options.out_dir (SPEC §7 layout). Never throws for a run that goes
 /// wrong: a NaN, particles leaving the domain or a signal end the run with a status, a
 /// diagnostic in log.txt and a final snapshot, keeping every series row written so far.
+/// Throws RunNotRecorded when provenance.json cannot be written at the end.
 RunSummary runCase(const CaseConfig& config, const RunOptions& options);
 
 /// Counts of the initial particles by kind, for `check` and the log.

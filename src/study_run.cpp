@@ -343,6 +343,18 @@ int runStudy(const Study& study, const StudyOptions& options) {
         std::fprintf(stderr, "%sstudy: %s stopped by signal %d (%s at the next call)\n",
                      tty ? "\r\033[K" : "", m.name.c_str(), code - 128,
                      resumable ? "resumed" : "run again");
+      } else if (st == "running" && code != 0) {
+        // Ended without recording its end (provenance.json could not be written: a full
+        // disk): its last checkpoint is whole, so like a killed member it goes on from it.
+        ++interrupted;
+        const bool resumable = hasCheckpoint(memberFolder(study, m) / "checkpoint");
+        states[it->member] = resumable ? MemberState::resumable : MemberState::missing;
+        std::fprintf(stderr,
+                     "%sstudy: %s stopped without recording its end (exit %d, e.g. a full disk: "
+                     "see %s; %s at the next call)\n",
+                     tty ? "\r\033[K" : "", m.name.c_str(), code,
+                     (study.output / "logs" / (m.name + ".txt")).string().c_str(),
+                     resumable ? "resumed" : "run again");
       } else {
         ++failed;
         states[it->member] = MemberState::failed;

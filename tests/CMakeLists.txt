@@ -128,6 +128,20 @@ add_test(NAME run_folder_dam_break
          COMMAND ${SYSTEM_PYTHON} -B ${REL_SCRIPTS}/folder.py $<TARGET_FILE:greenmps>
                  ${CMAKE_SOURCE_DIR}/cases/dam-break.toml ${REL}/folder)
 set_tests_properties(run_folder_dam_break PROPERTIES LABELS reliability TIMEOUT 300)
+# A disk that fills up during a run (an LD_PRELOAD shim makes every write fail with ENOSPC
+# past a byte budget): the run stops as failed naming the file, keeps its checkpoints whole,
+# and the advice it prints (--resume, or --overwrite) gives the uninterrupted run's files.
+# Not under the sanitizers, whose runtime must come first in the preload list.
+if(NOT GREENMPS_SANITIZE)
+  enable_language(C)
+  add_library(disk_full_shim MODULE tools/disk_full.c)
+  target_link_libraries(disk_full_shim PRIVATE ${CMAKE_DL_LIBS})
+  add_test(NAME disk_full_dam_break
+           COMMAND ${SYSTEM_PYTHON} -B ${REL_SCRIPTS}/disk_full.py $<TARGET_FILE:greenmps>
+                   $<TARGET_FILE:disk_full_shim> ${CMAKE_SOURCE_DIR}/cases/dam-break.toml
+                   ${REL}/disk-full)
+  set_tests_properties(disk_full_dam_break PROPERTIES LABELS reliability TIMEOUT 300)
+endif()
 
 # Green water, C1 and C4 without protection at the shipped resolution (h1/l0 = 32), 2.0 s:
 # both ship water onto the deck, C4's deck load is several times C1's (paper: ~10x), the
@@ -179,9 +193,15 @@ add_test(NAME report_metrics
 set_tests_properties(report_metrics PROPERTIES LABELS unit)
 # A tiny two-member study: list, run (2 jobs), skip, changed refused, kill -9 + resume
 # byte-identical, Slurm scripts run as Slurm runs them, bad study files.
+# With the disk-full shim (not under the sanitizers), a member whose disk fills is resumed.
+if(GREENMPS_SANITIZE)
+  set(STUDY_SHIM "")
+else()
+  set(STUDY_SHIM $<TARGET_FILE:disk_full_shim>)
+endif()
 add_test(NAME study_end_to_end
          COMMAND ${SYSTEM_PYTHON} -B ${CMAKE_CURRENT_SOURCE_DIR}/study/test_study.py
-                 $<TARGET_FILE:greenmps> ${CMAKE_CURRENT_BINARY_DIR}/study)
+                 $<TARGET_FILE:greenmps> ${CMAKE_CURRENT_BINARY_DIR}/study ${STUDY_SHIM})
 set_tests_properties(study_end_to_end PROPERTIES LABELS validation TIMEOUT 600 PROCESSORS 2)
 # The shipped studies expand and every member validates (--list runs nothing).
 foreach(study example paper convergence ensemble slats deck-height plates-128 timestep-64

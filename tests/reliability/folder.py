@@ -22,11 +22,12 @@ Usage: folder.py GREENMPS CASE.toml WORKDIR
 import hashlib
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
 import time
+
+from checks import Checks, fresh
 
 TIMEOUT = 120
 LOCK = ".greenmps.lock"
@@ -61,14 +62,9 @@ def main():
         print(__doc__)
         return 2
     exe, case, work = sys.argv[1:]
-    shutil.rmtree(work, ignore_errors=True)
-    os.makedirs(work)
-    failures = []
-
-    def expect(ok, what):
-        print(("ok   " if ok else "FAIL ") + what)
-        if not ok:
-            failures.append(what)
+    fresh(work)
+    checks = Checks()
+    expect = checks.expect
 
     base = [exe, "run", case, "--threads", "1"]
     out = os.path.join(work, "run")
@@ -178,9 +174,7 @@ def main():
     expect(whole.returncode == 0 and names and same == names,
            f"fallback: series byte-identical to the uninterrupted run ({len(same)}/{len(names)})")
 
-    for f in failures:
-        print("FAIL", f)
-    return 1 if failures else 0
+    return checks.exit_code()
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """`greenmps study` and `greenmps report` end to end on a tiny two-member study.
 
-  test_study.py GREENMPS WORKDIR
+  test_study.py GREENMPS WORKDIR [SHIM]
 
 Checks, in WORKDIR (emptied first):
   list       --list names both members "to run" and runs nothing;
@@ -21,6 +21,9 @@ Checks, in WORKDIR (emptied first):
              Slurm would (SLURM_ARRAY_TASK_ID set) completes its member, the report script
              writes the report, and submit.sh chains the report after the array (a stand-in
              sbatch records the calls; tests/study/slurm_cluster.py runs them on real Slurm);
+  disk full  (with SHIM, tests/tools/disk_full.c) a member whose disk fills mid-run cannot
+             record its end: the study says it stopped (not FAILED), exit 130, and the next
+             call, with the space back, resumes it to completion;
   bad        every tests/study/bad/*.toml is refused with exit 2 and FILE:LINE: message
              containing the text of its first-line "# expect: ..." comment.
 """
@@ -81,10 +84,11 @@ labels = [{", ".join('"c%d-none"' % (1 if h == "0.171" else 4) for h in members_
 
 
 def main():
-    if len(sys.argv) != 3:
+    if len(sys.argv) not in (3, 4):
         print(__doc__)
         return 2
     exe, work = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
+    shim = os.path.abspath(sys.argv[3]) if len(sys.argv) == 4 else None
     shutil.rmtree(work, ignore_errors=True)
     os.makedirs(work)
     out = os.path.join(work, "runs", "tiny")
@@ -243,6 +247,38 @@ def main():
     r = run([exe, "study", alone, "--threads", "1", "--no-report"], work)
     check(r.returncode == 0 and "resuming c4-none" in r.stderr and status(member) == "completed",
           f"member killed: the next call resumes it and completes (exit {r.returncode})")
+
+    # disk full: the member's disk fills after its first checkpoint (a byte budget of 60 % of
+    # what the member writes, measured first with the shim counting)
+    if shim:
+        full_sets = ["green_water.resolution=16", "time.end=0.2", "time.snapshot_interval=0.1",
+                     "time.checkpoint_interval=0.05"]
+        full = study_copy(os.path.join(work, "full.toml"), "full", os.path.join(work, "full"),
+                          full_sets, ("0.3",))
+        count = os.path.join(work, "full-bytes.txt")
+        r = run([exe, "study", full, "--threads", "1", "--no-report"], work,
+                dict(os.environ, LD_PRELOAD=shim, GREENMPS_TEST_DISK_REPORT=count))
+        with open(count) as f:
+            member_bytes = max(int(x) for x in f.read().split())  # the study writes less
+        check(r.returncode == 0 and member_bytes > 100_000,
+              f"disk full: measured ({member_bytes} bytes written by the member)")
+        shutil.rmtree(os.path.join(work, "full"))
+        budget = str(int(0.6 * member_bytes))
+        r = run([exe, "study", full, "--threads", "1", "--no-report"], work,
+                dict(os.environ, LD_PRELOAD=shim, GREENMPS_TEST_DISK_BYTES=budget))
+        with open(os.path.join(work, "full", "study.json")) as f:
+            state = json.load(f)["members"][0]["state"]
+        member = os.path.join(work, "full", "c4-none")
+        check(r.returncode == 130 and "c4-none stopped without recording its end (exit 3" in
+              r.stderr and "resumed at the next call" in r.stderr and "FAILED" not in r.stderr
+              and state == "to resume" and status(member) == "running",
+              f"disk full: the member stopped, not failed (exit {r.returncode}, state {state})",
+              r.stderr[-400:])
+        r = run([exe, "study", full, "--threads", "1", "--no-report"], work)
+        check(r.returncode == 0 and "resuming c4-none" in r.stderr and
+              status(member) == "completed",
+              f"disk full: with the space back the next call resumes it (exit {r.returncode})",
+              r.stderr[-300:])
 
     # sigint: the study stops once its running member has, with members left unstarted
     two = study_copy(os.path.join(work, "sigint.toml"), "sigint", os.path.join(work, "sigint"),
