@@ -223,7 +223,7 @@ set_tests_properties(check_study_plates-128 PROPERTIES
 set_tests_properties(check_study_timestep-64 PROPERTIES
                      PASS_REGULAR_EXPRESSION "study timestep-64: 9 members")
 set_tests_properties(check_study_plate-level PROPERTIES
-                     PASS_REGULAR_EXPRESSION "study plate-level: 5 members")
+                     PASS_REGULAR_EXPRESSION "study plate-level: 6 members")
 # The emitted Slurm array on a real single-node Slurm (Debian's slurmctld, slurmd, munge,
 # started privately by the test); skipped (77) when not root or Slurm is not installed.
 add_test(NAME study_slurm_cluster
