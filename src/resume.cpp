@@ -8,6 +8,8 @@
 #include <system_error>
 
 #include "checkpoint.hpp"
+#include "probes.hpp"
+#include "study.hpp"
 
 namespace greenmps {
 
@@ -93,6 +95,66 @@ SeriesWriter reopenSeries(const fs::path& path, const std::vector<std::string>& 
   }
   fs::remove(backup, ec);
   return writer;
+}
+
+namespace {
+
+/// checkSeriesResumable on every probe's series, for the rows `checkpoint` had written.
+void checkEverySeries(const fs::path& dir, const CaseConfig& config, const Checkpoint& checkpoint) {
+  for (const auto& pc : config.probes) {
+    const auto probe = createProbe<2>(pc, config);
+    checkSeriesResumable(dir / "series" / (pc.name + ".csv"), probe->columns(),
+                         checkpoint.state.samples);
+  }
+}
+
+}  // namespace
+
+Checkpoint checkpointToResume(const fs::path& dir, const CaseConfig& config,
+                              std::string* fallback) {
+  const fs::path folder = dir / "checkpoint";
+  if (!hasCheckpoint(folder))
+    throw CheckpointError(dir.string() + " has no checkpoint to resume from (the run stopped " +
+                          "before its first, or none was written): --overwrite starts it again");
+  Checkpoint newest = readCheckpoint(folder);
+  checkSameCase(newest, config);
+  try {
+    checkEverySeries(dir, config, newest);
+    return newest;
+  } catch (const CheckpointError& problem) {
+    // After a power cut the series may end before the newest checkpoint (only checkpoints
+    // are fsync'ed); the one before it may still fit them.
+    const fs::path previous = folder / "previous.bin";
+    if (newest.file == previous) throw;
+    Checkpoint older;
+    try {
+      older = readCheckpointFile(previous);
+      checkSameCase(older, config);
+      checkEverySeries(dir, config, older);
+    } catch (const CheckpointError&) {
+      throw problem;
+    }
+    *fallback = "the series end before " + newest.file.string() + " (" + problem.what() +
+                "): resumed from " + previous.string() +
+                " at t = " + std::to_string(older.state.time) + " s instead";
+    return older;
+  }
+}
+
+void refuseOrClearEarlierRun(const fs::path& dir, bool overwrite) {
+  std::error_code ec;
+  if (!fs::exists(dir / "provenance.json", ec)) return;
+  if (!overwrite) {
+    const std::string status = runStatus(dir);
+    const bool resumable = hasCheckpoint(dir / "checkpoint");
+    throw CheckpointError(dir.string() + " holds a run already (status " +
+                          (status.empty() ? "?" : status) +
+                          (resumable ? ", with a checkpoint" : "") +
+                          "): " + (resumable ? "--resume continues it, " : "") +
+                          "--overwrite replaces it, or --out names another folder");
+  }
+  for (const char* sub : {"series", "vtk", "checkpoint"}) fs::remove_all(dir / sub, ec);
+  fs::remove(dir / "provenance.json", ec);
 }
 
 void removeSnapshotsFrom(const fs::path& vtk, std::int64_t from) {

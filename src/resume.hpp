@@ -1,6 +1,7 @@
-// What a resumed run does to its folder: the series files cut back to the rows the
-// checkpoint had written, and the snapshots written after it removed, so that the resumed
-// run continues the files byte for byte as an uninterrupted run would have written them.
+// What `run` may do with the folder it is given: a fresh run refuses or clears an earlier
+// one; a resumed run picks its checkpoint, cuts the series files back to the rows the
+// checkpoint had written and removes the snapshots written after it, so that it continues
+// the files byte for byte as an uninterrupted run would have written them.
 #pragma once
 
 #include <cstdint>
@@ -8,9 +9,25 @@
 #include <string>
 #include <vector>
 
+#include "case_config.hpp"
+#include "checkpoint.hpp"
 #include "output.hpp"
 
 namespace greenmps {
+
+/// The checkpoint a `run --resume` into `dir` continues from, every check made before any
+/// file is touched: a checkpoint exists (else "--overwrite starts it again"), it is of the
+/// same case, and every probe's series can be cut back to it. When the series end before the
+/// newest checkpoint but fit previous.bin (a power cut: only checkpoints are fsync'ed), that
+/// one, with `*fallback` saying why (left empty otherwise). Throws CheckpointError.
+Checkpoint checkpointToResume(const std::filesystem::path& dir, const CaseConfig& config,
+                              std::string* fallback);
+
+/// `run` into `dir` without --resume: refuses a folder that holds a run (its provenance.json)
+/// unless `overwrite`, which removes the earlier run's series, snapshots, checkpoints and
+/// provenance first, so that nothing of it can be mistaken for the new run's (a snapshot past
+/// the new run's last, a checkpoint, a series backup a later --resume would read).
+void refuseOrClearEarlierRun(const std::filesystem::path& dir, bool overwrite);
 
 /// A series file of a resumed run: keeps the header and the first `rows` rows of what is on
 /// disk, then continues. The kept rows are rewritten through SeriesWriter, which prints

@@ -27,7 +27,6 @@
 #include "probes.hpp"
 #include "resume.hpp"
 #include "solver.hpp"
-#include "study.hpp"
 
 namespace greenmps {
 
@@ -123,8 +122,6 @@ class RunLoop {
 
  private:
   FolderLock lock_;  // first: DIR/.greenmps.lock is held before anything in DIR is read
-  void refuseOrClearEarlierRun() const;
-  void checkSeriesResumable() const;
   void openFolder();
   void buildOrRestore();
   void writeHeader();
@@ -199,34 +196,11 @@ RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
   setThreadCount(options.threads);
   // Everything that can refuse a run or a resume is checked before a file is touched.
   if (options.resume) {
-    if (!hasCheckpoint(dir_ / "checkpoint"))
-      throw CheckpointError(dir_.string() + " has no checkpoint to resume from (the run stopped " +
-                            "before its first, or none was written): --overwrite starts it again");
-    resumed_ = readCheckpoint(dir_ / "checkpoint");
-    checkSameCase(*resumed_, config);
-    try {
-      checkSeriesResumable();
-    } catch (const CheckpointError& newest) {
-      // After a power cut the series may end before the newest checkpoint (only checkpoints
-      // are fsync'ed); the one before it may still fit them.
-      const fs::path previous = dir_ / "checkpoint" / "previous.bin";
-      if (resumed_->file == previous) throw;
-      try {
-        Checkpoint older = readCheckpointFile(previous);
-        checkSameCase(older, config);
-        resumed_ = std::move(older);
-        checkSeriesResumable();
-      } catch (const CheckpointError&) {
-        throw newest;
-      }
-      resume_note_ = std::string("the series end before ") +
-                     (dir_ / "checkpoint" / "state.bin").string() + " (" + newest.what() +
-                     "): resumed from " + previous.string() +
-                     " at t = " + std::to_string(resumed_->state.time) + " s instead";
+    resumed_ = checkpointToResume(dir_, config, &resume_note_);
+    if (!resume_note_.empty())
       std::fprintf(stderr, "greenmps: warning: %s\n", resume_note_.c_str());
-    }
   } else {
-    refuseOrClearEarlierRun();
+    refuseOrClearEarlierRun(dir_, options.overwrite);
   }
   openFolder();
   buildOrRestore();
@@ -236,32 +210,6 @@ RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
   hi_ = Vec<2>(st_.domain_hi[0], st_.domain_hi[1]);
   summary_.particles = static_cast<std::size_t>(st_.initial_total);
   summary_.status = "completed";
-}
-
-void RunLoop::refuseOrClearEarlierRun() const {
-  std::error_code ec;
-  if (!fs::exists(dir_ / "provenance.json", ec)) return;
-  if (!options_.overwrite) {
-    std::string status = runStatus(dir_);
-    const bool resumable = hasCheckpoint(dir_ / "checkpoint");
-    throw CheckpointError(dir_.string() + " holds a run already (status " +
-                          (status.empty() ? "?" : status) +
-                          (resumable ? ", with a checkpoint" : "") +
-                          "): " + (resumable ? "--resume continues it, " : "") +
-                          "--overwrite replaces it, or --out names another folder");
-  }
-  // --overwrite: nothing of the earlier run may be mistaken for this one's (a snapshot past
-  // this run's last, a checkpoint, a series backup a later --resume would read).
-  for (const char* sub : {"series", "vtk", "checkpoint"}) fs::remove_all(dir_ / sub, ec);
-  fs::remove(dir_ / "provenance.json", ec);
-}
-
-void RunLoop::checkSeriesResumable() const {
-  for (const auto& pc : config_.probes) {
-    const auto probe = createProbe<2>(pc, config_);
-    greenmps::checkSeriesResumable(dir_ / "series" / (pc.name + ".csv"), probe->columns(),
-                                   resumed_->state.samples);
-  }
 }
 
 void RunLoop::openFolder() {
