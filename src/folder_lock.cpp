@@ -12,15 +12,33 @@
 
 namespace greenmps {
 
-FolderLock::FolderLock(const std::filesystem::path& folder, const std::string& name,
-                       const std::string& what, const std::string& hint) {
+int FolderLock::open(const std::filesystem::path& folder, const std::string& name) {
   std::filesystem::create_directories(folder);
   const std::filesystem::path lock = folder / name;
-  fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd_ < 0) {
+  const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) {
     throw CheckpointError("cannot lock " + folder.string() + ": " + lock.string() + ": " +
                           std::strerror(errno));
   }
+  return fd;
+}
+
+FolderLock::FolderLock(const std::filesystem::path& folder, const std::string& name, Wait) {
+  fd_ = open(folder, name);
+  int r = 0;
+  while ((r = ::flock(fd_, LOCK_EX)) != 0 && errno == EINTR) {
+  }
+  if (r != 0) {
+    const std::string why = std::strerror(errno);
+    ::close(fd_);
+    fd_ = -1;
+    throw CheckpointError("cannot lock " + (folder / name).string() + ": " + why);
+  }
+}
+
+FolderLock::FolderLock(const std::filesystem::path& folder, const std::string& name,
+                       const std::string& what, const std::string& hint) {
+  fd_ = open(folder, name);
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
     char pid[32] = {0};
     const ssize_t n = ::pread(fd_, pid, sizeof pid - 1, 0);

@@ -15,6 +15,10 @@ class FolderLock {
   /// when another process holds it, or naming the file when it cannot be opened.
   FolderLock(const std::filesystem::path& folder, const std::string& name, const std::string& what,
              const std::string& hint);
+  /// Waits for the lock `folder/name` instead of refusing (for a short write by processes
+  /// that run side by side, e.g. Slurm array tasks updating their study's manifest).
+  struct Wait {};
+  FolderLock(const std::filesystem::path& folder, const std::string& name, Wait);
   ~FolderLock();
 
   /// Whether a process holds the lock `folder/name` now (a run going in a run folder); false
@@ -24,6 +28,7 @@ class FolderLock {
   FolderLock& operator=(const FolderLock&) = delete;
 
  private:
+  int open(const std::filesystem::path& folder, const std::string& name);
   int fd_ = -1;
 };
 

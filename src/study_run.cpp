@@ -23,6 +23,7 @@
 #include "checkpoint.hpp"
 #include "estimate.hpp"
 #include "folder_lock.hpp"
+#include "output.hpp"
 #include "study.hpp"
 #include "version.hpp"
 
@@ -80,7 +81,15 @@ struct Running {
   double start_fraction;
 };
 
-void writeManifest(const Study& study, const std::vector<MemberState>& states) {
+/// study.json: the study and each member's state. Processes of one study can run side by side
+/// (Slurm's array tasks, one member each), so each writes under a lock that waits, and takes
+/// the members it does not run (`mine` false) from their folders at that moment: the last
+/// writer's manifest is then the newest state of every member, not the one it saw at its
+/// start (tests/study/test_study.py, "slurm"). A member whose run holds its folder's lock
+/// is "running".
+void writeManifest(const Study& study, const std::vector<CaseConfig>& configs,
+                   const std::vector<MemberState>& states, const std::vector<char>& mine) {
+  const FolderLock lock(study.output, ".greenmps-manifest.lock", FolderLock::Wait{});
   nlohmann::json j;
   j["study"] = study.name;
   j["description"] = study.description;
@@ -97,28 +106,19 @@ void writeManifest(const Study& study, const std::vector<MemberState>& states) {
     nlohmann::json values = nlohmann::json::object();
     for (const auto& [k, v] : m.values) values[k] = v;
     e["values"] = values;
-    e["state"] = stateName(states[i]);
+    if (mine[i]) {
+      e["state"] = stateName(states[i]);
+    } else if (FolderLock::heldByAnother(memberFolder(study, m), ".greenmps.lock")) {
+      e["state"] = "running";
+    } else {
+      e["state"] = stateName(memberState(study, m, configs[i]));
+    }
     members.push_back(e);
   }
   j["members"] = members;
-  fs::create_directories(study.output);
-  // A temporary name of this process's own: Slurm array tasks of one study run at once and
-  // each writes the manifest (found by tests/study/slurm_cluster.py); the rename is atomic,
-  // the last writer wins, and the report reads the members' states from their folders.
-  const fs::path tmp = study.output / ("study.json.tmp." + std::to_string(getpid()));
-  {
-    std::ofstream out(tmp);
-    out << j.dump(2) << "\n";
-    out.flush();
-    if (!out) {
-      std::error_code ignored;
-      fs::remove(tmp, ignored);
-      // The earlier study.json stays whole; the members' own folders hold their states.
-      throw std::runtime_error(tmp.string() +
-                               ": write failed (disk full?): " + std::strerror(errno));
-    }
-  }
-  fs::rename(tmp, study.output / "study.json");
+  // Atomic (temporary file and rename): a failed write keeps the earlier study.json whole,
+  // and the members' own folders hold their states.
+  writeTextFile(study.output / "study.json", j.dump(2) + "\n");
 }
 
 }  // namespace
@@ -187,7 +187,8 @@ int runStudy(const Study& study, const StudyOptions& options) {
                  "wait for it to end (its members are running), or stop it first");
   }
   fs::create_directories(study.output / "logs");
-  writeManifest(study, states);
+  std::vector<char> mine(study.members.size(), 0);  // reaped by this process: its states[i]
+  writeManifest(study, configs, states, mine);
   const std::string exe = greenmpsExecutable(options.executable);
   const int jobs = std::max(1, options.jobs);
   const int total_threads =
@@ -362,6 +363,7 @@ int runStudy(const Study& study, const StudyOptions& options) {
                      m.name.c_str(), code, reason.empty() ? "" : ", ", reason.c_str(),
                      (study.output / "logs" / (m.name + ".txt")).string().c_str());
       }
+      mine[it->member] = 1;
       it = running.erase(it);
     }
     const double now = elapsed();
@@ -394,7 +396,7 @@ int runStudy(const Study& study, const StudyOptions& options) {
   }
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
-  writeManifest(study, states);
+  writeManifest(study, configs, states, mine);
   const std::size_t not_started = queue.size() - next;
   std::fprintf(stderr,
                "%sstudy %s: %d run to completion, %d skipped (complete), %d failed, %d "

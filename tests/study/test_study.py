@@ -320,12 +320,24 @@ def main():
           and "#SBATCH --signal=B:TERM@" in array,
           "slurm: study.sbatch is a 2-task array running one member per task")
     check(not os.path.exists(s_out), "slurm: emitting runs nothing")
+    # Both tasks at once, as Slurm starts an array: each writes study.json at its start and
+    # its end, and the last one written must hold both members complete (it used to keep
+    # the other member's state as the task had seen it at its start: "to run").
+    tasks = []
     for k in (0, 1):
         env = dict(os.environ, SLURM_ARRAY_TASK_ID=str(k), SLURM_CPUS_PER_TASK="1")
-        r = run(["bash", os.path.join(sl, "study.sbatch")], work, env)
-        check(r.returncode == 0, f"slurm: array task {k} exit 0", r.stderr[-300:])
+        tasks.append(subprocess.Popen(["bash", os.path.join(sl, "study.sbatch")], cwd=work,
+                                      env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                      text=True))
+    for k, task in enumerate(tasks):
+        _, err = task.communicate(timeout=TIMEOUT)
+        check(task.returncode == 0, f"slurm: array task {k} exit 0", err[-300:])
     check(status(os.path.join(s_out, "c1-none")) == "completed"
           and status(os.path.join(s_out, "c4-none")) == "completed", "slurm: tasks completed both members")
+    with open(os.path.join(s_out, "study.json")) as f:
+        states = [m["state"] for m in json.load(f)["members"]]
+    check(states == ["complete", "complete"],
+          f"slurm: tasks side by side leave study.json with both members complete ({states})")
     r = run(["bash", os.path.join(sl, "report.sbatch")], work)
     check(r.returncode == 0 and os.path.exists(os.path.join(s_out, "report", "report.md")),
           "slurm: report.sbatch writes the report")
