@@ -49,7 +49,9 @@ const Body& bodyNamed(const CaseConfig& c, const std::string& name, int* index =
 }
 
 TEST(GreenWater, C4CountsMatchPaperTable3) {
-  const std::pair<int, double> paper[] = {{16, 3449.0}, {32, 12259.0}};
+  // Every resolution of the paper's Table 3 (docs/case-format.md has the counts by kind).
+  const std::pair<int, double> paper[] = {
+      {16, 3449.0}, {32, 12259.0}, {64, 45873.0}, {128, 177461.0}, {256, 697489.0}};
   for (const auto& [resolution, expected] : paper) {
     const CaseConfig c = loadCaseFromString(gwCase(0.300, resolution), "c4.toml");
     EXPECT_DOUBLE_EQ(c.particles.spacing, 0.120 / resolution);
