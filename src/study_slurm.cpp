@@ -127,10 +127,11 @@ int runReport(const std::vector<std::string>& dirs, const std::string& out) {
   if (!out.empty()) cmd += " --out " + shellQuote(out);
   const int rc = std::system(cmd.c_str());
   if (rc != 0) {
-    std::fprintf(stderr,
-                 "greenmps: the report failed (%s); it needs Debian's python3-matplotlib "
-                 "(scripts/install-deps.sh)\n",
-                 cmd.c_str());
+    const bool no_python = WIFEXITED(rc) && WEXITSTATUS(rc) == 127;  // the shell's "not found"
+    std::fprintf(stderr, "greenmps: the report failed (%s): %s\n", cmd.c_str(),
+                 no_python ? "it needs Debian's python3 and python3-matplotlib "
+                             "(scripts/install-deps.sh)"
+                           : "its message is above");
     return WIFEXITED(rc) && WEXITSTATUS(rc) != 0 ? WEXITSTATUS(rc) : 1;
   }
   return 0;

@@ -74,6 +74,9 @@ STYLE = {("none", ""): ("k", "-"), ("solid", "vertical"): ("#d62728", "-"),
          ("none", "other resolution"): ("0.5", ":")}
 
 
+REPORT_DIR = None  # the report folder, once known: named when a write into it fails
+
+
 def fail(message):
     print(f"{PROG}: error: {message}", file=sys.stderr)
     sys.exit(1)
@@ -1315,6 +1318,8 @@ def main():
         fail("no runs in " + ", ".join(args.dirs))
     out = args.out or (os.path.join(args.dirs[0], "report") if len(args.dirs) == 1 and studies
                        else "report")
+    global REPORT_DIR
+    REPORT_DIR = out
     os.makedirs(out, exist_ok=True)
     try:
         import matplotlib
@@ -1474,4 +1479,9 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except OSError as exc:  # a full disk, a folder not writable: what and where, no traceback
+        where = f"{exc.filename or REPORT_DIR}: " if exc.filename or REPORT_DIR else ""
+        fail(f"{where}{exc.strerror or exc} (the report is incomplete; run it again once "
+             "fixed)")

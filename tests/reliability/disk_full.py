@@ -11,7 +11,8 @@ time the run must
   - say what to do: "--resume continues" when a checkpoint was written, "--overwrite starts it
     again" when none was;
 and, once the space is back (the shim left off), the advice followed must give series and
-snapshots byte for byte those of an uninterrupted run.
+snapshots byte for byte those of an uninterrupted run. `greenmps report` on a full disk
+must say so, without a Python traceback.
 
 Usage: disk_full.py GREENMPS SHIM CASE.toml WORKDIR
 """
@@ -115,6 +116,17 @@ def main():
                f"(exit {again.returncode}: {again.stderr.strip()[-300:]})")
         expect(outputs(out) == want,
                f"{tag}: the series and snapshots are byte for byte the uninterrupted run's")
+
+    # The report on a full disk (a record of the paper's study as its input): its own error,
+    # naming the folder, no Python traceback.
+    record = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "docs",
+                          "study", "records", "c4-none")
+    report = run([exe, "report", record, "--out", os.path.join(work, "report")],
+                 dict(os.environ, LD_PRELOAD=shim, GREENMPS_TEST_DISK_BYTES="20000"))
+    expect(report.returncode == 1 and "No space left on device (the report is incomplete" in
+           report.stderr and "Traceback" not in report.stderr,
+           f"report on a full disk: its error, no traceback (exit {report.returncode}): "
+           f"{report.stderr.strip()[-300:]}")
 
     # The budgets above must have filled the disk in each kind of file the loop writes.
     for kind in ("vtk/particles.vtu.tmp", "checkpoint/state.bin.tmp", "series/front.csv"):
