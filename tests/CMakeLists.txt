@@ -135,6 +135,7 @@ set_tests_properties(run_folder_dam_break PROPERTIES LABELS reliability TIMEOUT 
 if(NOT GREENMPS_SANITIZE)
   enable_language(C)
   add_library(disk_full_shim MODULE tools/disk_full.c)
+  target_compile_definitions(disk_full_shim PRIVATE _GNU_SOURCE)  # RTLD_NEXT
   target_link_libraries(disk_full_shim PRIVATE ${CMAKE_DL_LIBS})
   add_test(NAME disk_full_dam_break
            COMMAND ${SYSTEM_PYTHON} -B ${REL_SCRIPTS}/disk_full.py $<TARGET_FILE:greenmps>

@@ -9,8 +9,8 @@
  * an internal symbol that LD_PRELOAD cannot replace, so fputs, fwrite, fputc, fprintf and
  * fflush are counted here instead: a call that would cross the budget fails as a whole).
  * GREENMPS_TEST_DISK_REPORT=FILE appends the bytes written to regular files at exit, so a
- * test can size the budget from an unlimited run. Used by tests/reliability/disk_full.py. */
-#define _GNU_SOURCE
+ * test can size the budget from an unlimited run. Used by tests/reliability/disk_full.py.
+ * Built with _GNU_SOURCE (tests/CMakeLists.txt) for RTLD_NEXT. */
 #include <dlfcn.h>
 #include <errno.h>
 #include <stdarg.h>
