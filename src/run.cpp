@@ -139,6 +139,10 @@ class RunLoop {
   void progress(double now);
   void finish(double wall);
   std::string describeFastest() const;
+  /// Flushes log.txt. A write that failed (a full disk) is said once on stderr and the
+  /// stream made writable again, so that the log goes on, with a line saying so, once it
+  /// can be written: an ofstream would otherwise stay silent for the rest of the run.
+  void flushLog();
   void fail(std::string reason) {
     summary_.status = "failed";
     summary_.reason = std::move(reason);
@@ -178,6 +182,7 @@ class RunLoop {
   double wall0_ = 0.0, last_progress_ = 0.0, last_checkpoint_wall_ = 0.0;
   double t_begin_ = 0.0;
   double checkpoint_time_ = -1.0;  // simulated time of the newest checkpoint; < 0: none yet
+  double log_gap_from_ = -1.0;     // when log.txt's writes began to fail; < 0: they do not
   std::int64_t steps_begin_ = 0;
   int speed_jump_warnings_ = 0;
   bool tty_ = false;
@@ -293,7 +298,7 @@ void RunLoop::writeHeader() {
          << "# columns: step time[s] dt[s] ppe_iterations ppe_residual unknowns free_surface "
             "max_speed[m/s] courant\n";
   }
-  log_.flush();
+  flushLog();
 }
 
 void RunLoop::openSeries() {
@@ -350,6 +355,29 @@ void RunLoop::checkpoint(const char* why) {
     log_ << "# warning: provenance.json not updated after the checkpoint: " << e.what() << "\n";
   }
   last_checkpoint_wall_ = omp_get_wtime();
+}
+
+void RunLoop::flushLog() {
+  log_.flush();
+  if (log_) {
+    if (log_gap_from_ >= 0.0) {
+      log_ << "# log.txt written again at t=" << st_.time
+           << " s: its writes failed from t=" << log_gap_from_
+           << " s, lines of that time may be missing\n";
+      log_.flush();
+      if (log_) log_gap_from_ = -1.0;
+    }
+    return;
+  }
+  if (log_gap_from_ < 0.0) {
+    log_gap_from_ = st_.time;
+    std::fprintf(stderr,
+                 "greenmps: warning: %s: a write failed at t = %g s (%s): lines from here may "
+                 "be missing until it can be written again (the series and checkpoints "
+                 "report their own failures)\n",
+                 (dir_ / "log.txt").c_str(), st_.time, std::strerror(errno));
+  }
+  log_.clear();
 }
 
 std::string RunLoop::describeFastest() const {
@@ -425,7 +453,7 @@ bool RunLoop::advance() {
          << info.max_speed << ' ' << info.courant << '\n';
   if (!guard(info, previous_speed)) return false;
   keepSchedule(dt);
-  log_.flush();
+  flushLog();
   const double now = omp_get_wtime();
   if (options_.progress && now - last_progress_ > (tty_ ? 0.5 : 10.0)) progress(now);
   return true;
@@ -536,7 +564,7 @@ void RunLoop::finish(double wall) {
   log_ << "# neighbour lists built " << solver_->neighbours().builds() << " times in "
        << st_.steps - steps_begin_ << " steps\n";
   log_ << "# fluid particles removed outside the domain: " << st_.removed_total << "\n";
-  log_.flush();
+  flushLog();
 
   const auto steps_run = st_.steps - steps_begin_;
   summary_.steps = static_cast<long>(st_.steps);

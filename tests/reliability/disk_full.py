@@ -12,7 +12,8 @@ time the run must
     again" when none was;
 and, once the space is back (the shim left off), the advice followed must give series and
 snapshots byte for byte those of an uninterrupted run. `greenmps report` on a full disk
-must say so, without a Python traceback.
+must say so, without a Python traceback; a log.txt that meets a full disk for a while goes on,
+marked, once it can be written again.
 
 Usage: disk_full.py GREENMPS SHIM CASE.toml WORKDIR
 """
@@ -60,7 +61,9 @@ def main():
     settings = ["--threads", "1", "--set", "time.end=0.02", "--set", "time.snapshot_interval=0.01",
                 "--set", "time.checkpoint_interval=0.005"]
 
-    def greenmps(out, *flags, budget=None, report=None):
+    def greenmps(out, *flags, budget=None, report=None, shim_env=None):
+        """`run` into out; with budget or report, on the shim's disk (shim_env: its other
+        settings, GREENMPS_TEST_DISK_FILE and GREENMPS_TEST_DISK_FAILURES)."""
         env = dict(os.environ)
         if budget is not None or report is not None:
             env["LD_PRELOAD"] = shim
@@ -68,6 +71,7 @@ def main():
                 env["GREENMPS_TEST_DISK_BYTES"] = str(budget)
             if report is not None:
                 env["GREENMPS_TEST_DISK_REPORT"] = report
+            env.update(shim_env or {})
         return run([exe, "run", case, "--out", out, *settings, *flags], env)
 
     # The reference, with the shim counting and no budget: what the whole run writes.
@@ -116,6 +120,24 @@ def main():
                f"(exit {again.returncode}: {again.stderr.strip()[-300:]})")
         expect(outputs(out) == want,
                f"{tag}: the series and snapshots are byte for byte the uninterrupted run's")
+
+    # log.txt alone meets a full disk for three writes, then has room again (a disk that
+    # something else fills for a while): the run goes on, says so once, and marks the log;
+    # the series are the uninterrupted run's (an ofstream left failed stayed silent).
+    out = os.path.join(work, "log-full")
+    logged = greenmps(out, budget=8000, shim_env={"GREENMPS_TEST_DISK_FILE": "log.txt",
+                                                  "GREENMPS_TEST_DISK_FAILURES": "3"})
+    with open(os.path.join(out, "log.txt")) as f:
+        log = f.read()
+    expect(logged.returncode == 0 and logged.stderr.count("log.txt: a write failed at t =") == 1
+           and "No space left on device" in logged.stderr,
+           f"log.txt full for a while: the run completes and says so once (exit "
+           f"{logged.returncode}): {logged.stderr.strip()[-300:]}")
+    expect("# log.txt written again at t=" in log and "# run completed" in log,
+           "log.txt full for a while: the log goes on, marked, to the end of the run")
+    expect({k: v for k, v in outputs(out).items() if k.startswith("series/")} ==
+           {k: v for k, v in want.items() if k.startswith("series/")},
+           "log.txt full for a while: the series are the uninterrupted run's")
 
     # The report on a full disk (a record of the paper's study as its input): its own error,
     # naming the folder, no Python traceback.

@@ -8,6 +8,9 @@
  * call these) and the stdio calls that buffer or flush (glibc's stdio reaches write through
  * an internal symbol that LD_PRELOAD cannot replace, so fputs, fwrite, fputc, fprintf and
  * fflush are counted here instead: a call that would cross the budget fails as a whole).
+ * GREENMPS_TEST_DISK_FILE=SUFFIX limits all this to the files whose path ends with SUFFIX
+ * (e.g. log.txt); GREENMPS_TEST_DISK_FAILURES=N frees the space again after N refused
+ * writes (a disk that something else fills for a while).
  * GREENMPS_TEST_DISK_REPORT=FILE appends the bytes written to regular files at exit, so a
  * test can size the budget from an unlimited run. Used by tests/reliability/disk_full.py.
  * Built with _GNU_SOURCE (tests/CMakeLists.txt) for RTLD_NEXT. */
@@ -22,32 +25,53 @@
 #include <unistd.h>
 
 static unsigned long long written;
-static int filled; /* a write was refused: the disk is full from now on */
+static int filled; /* a write was refused: the disk is full until the space is back */
+static unsigned long long refused;
+static unsigned long long limit = ~0ULL;
+static int limit_read;
 
 static unsigned long long budget(void) {
-  static int read_once;
-  static unsigned long long limit = ~0ULL;
-  if (!read_once) {
+  if (!limit_read) {
     const char* text = getenv("GREENMPS_TEST_DISK_BYTES");
     if (text && *text) limit = strtoull(text, NULL, 10);
-    read_once = 1;
+    limit_read = 1;
   }
   return limit;
 }
 
 /* The standard streams are left alone even when redirected to a file: they carry the
- * diagnosis the test reads. */
+ * diagnosis the test reads. With GREENMPS_TEST_DISK_FILE, only the files it names count. */
 static int regular(int fd) {
   struct stat st;
-  return fd > 2 && fstat(fd, &st) == 0 && S_ISREG(st.st_mode);
+  if (fd <= 2 || fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) return 0;
+  const char* suffix = getenv("GREENMPS_TEST_DISK_FILE");
+  if (!suffix || !*suffix) return 1;
+  char link[64];
+  char path[4096];
+  snprintf(link, sizeof(link), "/proc/self/fd/%d", fd);
+  const ssize_t n = readlink(link, path, sizeof(path) - 1);
+  if (n < 0) return 0;
+  path[n] = 0;
+  const size_t len = strlen(suffix);
+  return (size_t)n >= len && strcmp(path + n - len, suffix) == 0;
+}
+
+/* A refused write; after GREENMPS_TEST_DISK_FAILURES of them the space is back for good. */
+static void refuse(void) {
+  filled = 1;
+  errno = ENOSPC;
+  const char* text = getenv("GREENMPS_TEST_DISK_FAILURES");
+  if (text && *text && ++refused >= strtoull(text, NULL, 10)) {
+    filled = 0;
+    limit = ~0ULL;
+  }
 }
 
 /* 1 when `bytes` more to fd would cross the budget (errno is then ENOSPC); else counts them. */
 static int full(int fd, unsigned long long bytes) {
   if (!regular(fd)) return 0;
   if (filled || written + bytes > budget()) {
-    filled = 1;
-    errno = ENOSPC;
+    refuse();
     return 1;
   }
   written += bytes;
@@ -135,7 +159,7 @@ int fprintf(FILE* f, const char* format, ...) {
 int fflush(FILE* f) {
   REAL(fflush);
   if (filled && f && regular(fileno(f))) {
-    errno = ENOSPC;
+    refuse();
     return EOF;
   }
   return real_fflush(f);
