@@ -18,6 +18,7 @@
 #include "kernel.hpp"
 #include "output.hpp"
 #include "parallel.hpp"
+#include "resume.hpp"
 #include "run.hpp"
 #include "study.hpp"
 #include "version.hpp"
@@ -140,8 +141,7 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
               const std::string& out, const MemoryGuard& guard) {
   const greenmps::CaseConfig config = greenmps::loadCase(case_path, overrides);
   const std::filesystem::path dir = runFolder(config, out);
-  std::error_code ec;
-  if (std::filesystem::exists(dir / "provenance.json", ec)) {
+  if (greenmps::holdsRun(dir)) {
     // The default folder of `check` is the one `run` uses: its case.toml is the run's record.
     throw greenmps::CheckpointError(dir.string() +
                                     " holds a run, whose case.toml check would replace: give "

@@ -8,6 +8,9 @@
 
 namespace greenmps {
 
+/// The lock a run holds on its folder (run.cpp), which a study reads to see a member running.
+inline constexpr const char* kRunFolderLock = ".greenmps.lock";
+
 class FolderLock {
  public:
   /// Creates `folder` if needed and locks `folder/name`; the lock file holds this process's

@@ -141,9 +141,13 @@ Checkpoint checkpointToResume(const fs::path& dir, const CaseConfig& config,
   }
 }
 
-void refuseOrClearEarlierRun(const fs::path& dir, bool overwrite) {
+bool holdsRun(const fs::path& dir) {
   std::error_code ec;
-  if (!fs::exists(dir / "provenance.json", ec)) return;
+  return fs::exists(dir / "provenance.json", ec);
+}
+
+void refuseOrClearEarlierRun(const fs::path& dir, bool overwrite) {
+  if (!holdsRun(dir)) return;
   if (!overwrite) {
     const std::string status = runStatus(dir);
     const bool resumable = hasCheckpoint(dir / "checkpoint");
@@ -153,6 +157,7 @@ void refuseOrClearEarlierRun(const fs::path& dir, bool overwrite) {
                           "): " + (resumable ? "--resume continues it, " : "") +
                           "--overwrite replaces it, or --out names another folder");
   }
+  std::error_code ec;
   for (const char* sub : {"series", "vtk", "checkpoint"}) fs::remove_all(dir / sub, ec);
   fs::remove(dir / "provenance.json", ec);
 }

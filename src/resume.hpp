@@ -23,6 +23,9 @@ namespace greenmps {
 Checkpoint checkpointToResume(const std::filesystem::path& dir, const CaseConfig& config,
                               std::string* fallback);
 
+/// Whether `dir` holds a run: its provenance.json, written when a run starts.
+bool holdsRun(const std::filesystem::path& dir);
+
 /// `run` into `dir` without --resume: refuses a folder that holds a run (its provenance.json)
 /// unless `overwrite`, which removes the earlier run's series, snapshots, checkpoints and
 /// provenance first, so that nothing of it can be mistaken for the new run's (a snapshot past

@@ -190,7 +190,7 @@ class RunLoop {
 };
 
 RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
-    : lock_(options.out_dir, ".greenmps.lock", "run",
+    : lock_(options.out_dir, kRunFolderLock, "run",
             "wait for it to end, or give this run another --out"),
       config_(config),
       options_(options),

@@ -24,6 +24,7 @@
 #include "estimate.hpp"
 #include "folder_lock.hpp"
 #include "output.hpp"
+#include "resume.hpp"
 #include "study.hpp"
 #include "version.hpp"
 
@@ -83,12 +84,12 @@ struct Running {
 
 /// study.json: the study and each member's state. Processes of one study can run side by side
 /// (Slurm's array tasks, one member each), so each writes under a lock that waits, and takes
-/// the members it does not run (`mine` false) from their folders at that moment: the last
-/// writer's manifest is then the newest state of every member, not the one it saw at its
-/// start (tests/study/test_study.py, "slurm"). A member whose run holds its folder's lock
-/// is "running".
+/// the members whose state it does not know to be current (`current` false) from their
+/// folders at that moment: the last writer's manifest is then the newest state of every
+/// member, not the one it saw at its start (tests/study/test_study.py, "slurm"). A member
+/// whose run holds its folder's lock is "running".
 void writeManifest(const Study& study, const std::vector<CaseConfig>& configs,
-                   const std::vector<MemberState>& states, const std::vector<char>& mine) {
+                   const std::vector<MemberState>& states, const std::vector<char>& current) {
   const FolderLock lock(study.output, ".greenmps-manifest.lock", FolderLock::Wait{});
   nlohmann::json j;
   j["study"] = study.name;
@@ -106,9 +107,9 @@ void writeManifest(const Study& study, const std::vector<CaseConfig>& configs,
     nlohmann::json values = nlohmann::json::object();
     for (const auto& [k, v] : m.values) values[k] = v;
     e["values"] = values;
-    if (mine[i]) {
+    if (current[i]) {
       e["state"] = stateName(states[i]);
-    } else if (FolderLock::heldByAnother(memberFolder(study, m), ".greenmps.lock")) {
+    } else if (FolderLock::heldByAnother(memberFolder(study, m), kRunFolderLock)) {
       e["state"] = "running";
     } else {
       e["state"] = stateName(memberState(study, m, configs[i]));
@@ -162,7 +163,7 @@ int runStudy(const Study& study, const StudyOptions& options) {
       std::string sets;
       for (const auto& [key, value] : m.values) sets += " " + key + "=" + value;
       // A member whose run holds its folder's lock is running now (this study or another).
-      const bool now = FolderLock::heldByAnother(memberFolder(study, m), ".greenmps.lock");
+      const bool now = FolderLock::heldByAnother(memberFolder(study, m), kRunFolderLock);
       std::printf("%4zu  %-32s %-10s%s\n", k, m.name.c_str(),
                   now ? "running" : stateName(states[selected[k]]), sets.c_str());
     }
@@ -187,8 +188,11 @@ int runStudy(const Study& study, const StudyOptions& options) {
                  "wait for it to end (its members are running), or stop it first");
   }
   fs::create_directories(study.output / "logs");
-  std::vector<char> mine(study.members.size(), 0);  // reaped by this process: its states[i]
-  writeManifest(study, configs, states, mine);
+  // current[i]: states[i] is the member's state now. All are at the start (just read from the
+  // folders); later only those this process ran, others being another process's to change.
+  std::vector<char> current(study.members.size(), 1);
+  writeManifest(study, configs, states, current);
+  current.assign(study.members.size(), 0);
   const std::string exe = greenmpsExecutable(options.executable);
   const int jobs = std::max(1, options.jobs);
   const int total_threads =
@@ -279,10 +283,9 @@ int runStudy(const Study& study, const StudyOptions& options) {
       }
       // Not resumable: nothing there, or a run killed before its first checkpoint, which
       // this one replaces (a complete, failed or changed member is never launched).
-      std::error_code ec;
       if (resume)
         args.emplace_back("--resume");
-      else if (fs::exists(dir / "provenance.json", ec))
+      else if (holdsRun(dir))
         args.emplace_back("--overwrite");
       std::vector<char*> argv;
       argv.reserve(args.size() + 1);
@@ -334,27 +337,22 @@ int runStudy(const Study& study, const StudyOptions& options) {
         states[it->member] = MemberState::resumable;
         std::fprintf(stderr, "%sstudy: %s interrupted (resumable)\n", tty ? "\r\033[K" : "",
                      m.name.c_str());
-      } else if (st != "failed" && code > 128) {
-        // Killed by a signal before its own handler could record it (a SIGTERM while the
-        // member was still building its particles, the kernel's OOM killer): not a failure of
-        // the run, which goes on from its checkpoint, or from the start, at the next call.
+      } else if ((st != "failed" && code > 128) || (st == "running" && code != 0)) {
+        // Stopped, not failed: killed by a signal before its own handler could record it (a
+        // SIGTERM while it was still building its particles, the kernel's OOM killer), or
+        // ended without recording its end (provenance.json could not be written: a full
+        // disk). Its last checkpoint is whole: it goes on from it, or from the start, at the
+        // next call.
         ++interrupted;
         const bool resumable = hasCheckpoint(memberFolder(study, m) / "checkpoint");
         states[it->member] = resumable ? MemberState::resumable : MemberState::missing;
-        std::fprintf(stderr, "%sstudy: %s stopped by signal %d (%s at the next call)\n",
-                     tty ? "\r\033[K" : "", m.name.c_str(), code - 128,
-                     resumable ? "resumed" : "run again");
-      } else if (st == "running" && code != 0) {
-        // Ended without recording its end (provenance.json could not be written: a full
-        // disk): its last checkpoint is whole, so like a killed member it goes on from it.
-        ++interrupted;
-        const bool resumable = hasCheckpoint(memberFolder(study, m) / "checkpoint");
-        states[it->member] = resumable ? MemberState::resumable : MemberState::missing;
-        std::fprintf(stderr,
-                     "%sstudy: %s stopped without recording its end (exit %d, e.g. a full disk: "
-                     "see %s; %s at the next call)\n",
-                     tty ? "\r\033[K" : "", m.name.c_str(), code,
-                     (study.output / "logs" / (m.name + ".txt")).string().c_str(),
+        const std::string how =
+            code > 128 ? "by signal " + std::to_string(code - 128)
+                       : "without recording its end (exit " + std::to_string(code) +
+                             ", e.g. a full disk: see " +
+                             (study.output / "logs" / (m.name + ".txt")).string() + ";";
+        std::fprintf(stderr, "%sstudy: %s stopped %s%s%s at the next call)\n",
+                     tty ? "\r\033[K" : "", m.name.c_str(), how.c_str(), code > 128 ? " (" : " ",
                      resumable ? "resumed" : "run again");
       } else {
         ++failed;
@@ -363,7 +361,7 @@ int runStudy(const Study& study, const StudyOptions& options) {
                      m.name.c_str(), code, reason.empty() ? "" : ", ", reason.c_str(),
                      (study.output / "logs" / (m.name + ".txt")).string().c_str());
       }
-      mine[it->member] = 1;
+      current[it->member] = 1;
       it = running.erase(it);
     }
     const double now = elapsed();
@@ -396,7 +394,7 @@ int runStudy(const Study& study, const StudyOptions& options) {
   }
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
-  writeManifest(study, configs, states, mine);
+  writeManifest(study, configs, states, current);
   const std::size_t not_started = queue.size() - next;
   std::fprintf(stderr,
                "%sstudy %s: %d run to completion, %d skipped (complete), %d failed, %d "
