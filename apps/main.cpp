@@ -169,8 +169,15 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
     std::printf("time: dt=%.4g s end=%.4g s steps=%ld (fixed dt)\n", config.time.step,
                 config.time.end, steps);
   }
-  std::printf("bodies: %zu  fluids: %zu  probes: %zu\n", config.bodies.size(), config.fluids.size(),
-              config.probes.size());
+  // The names, which --set addresses (probe.NAME.KEY=VALUE), the generated ones included.
+  auto names = [](const char* what, const auto& elements) {
+    std::string list;
+    for (const auto& element : elements) list += (list.empty() ? "" : ", ") + element.name;
+    std::printf("%s (%zu): %s\n", what, elements.size(), list.c_str());
+  };
+  names("bodies", config.bodies);
+  names("fluids", config.fluids);
+  names("probes", config.probes);
   if (config.green_water) printBuiltGreenWater(config, p);
   const double bytes = static_cast<double>(c.total) * greenmps::kBytesPerParticle +
                        e.lattice_nodes * greenmps::kBytesPerLatticeNode;

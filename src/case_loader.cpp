@@ -471,7 +471,81 @@ void checkGeometry(const CaseConfig& c, const std::vector<TableReader>& fluid_ta
   }
 }
 
-CaseConfig buildCase(const toml::table& root, const Origins& origins) {
+/// The generated fluids inside [domain], with a message that says where they come from.
+void checkGeneratedInDomain(const CaseConfig& c, const GreenWaterParts& expanded,
+                            const TableReader& top) {
+  if (!c.domain.has_bounds) return;
+  const Bounds domain{c.domain.min, c.domain.max};
+  for (const FluidRegion& f : expanded.fluids) {
+    const Bounds fb = boundsOf(f.shape);
+    if (!contains(domain, fb)) {
+      top.fail("green_water", "the green-water fluid " + inQuotes(f.name) +
+                                  " extends outside the domain " + describeExcess(fb, domain) +
+                                  ": widen [domain] min/max or remove [domain]");
+    }
+  }
+}
+
+/// The elements of the array `key` of the generated document, each named in messages as an
+/// override addresses it, by its name ("probe.wall_a0.radius").
+std::vector<TableReader> generatedTables(const TableReader& generated, std::string_view key) {
+  std::vector<TableReader> out;
+  const toml::node* node = generated.get(key);
+  if (!node) return out;
+  for (const toml::node& element : *node->as_array()) {
+    const toml::table* t = element.as_table();
+    const auto name = t->get_as<std::string>("name");
+    out.emplace_back(t, std::string(key) + "." + (name ? **name : std::string("?")),
+                     "[[" + std::string(key) + "]]", generated.origins());
+  }
+  return out;
+}
+
+/// The element names of [[key]] in `doc`, quoted, for a message: "\"a\", \"b\"".
+std::string elementNames(const toml::table& doc, std::string_view key) {
+  std::string names;
+  if (const auto* a = doc.get_as<toml::array>(key)) {
+    for (const toml::node& e : *a) {
+      const auto* t = e.as_table();
+      const auto name = t ? t->get_as<std::string>("name") : nullptr;
+      if (name) names += (names.empty() ? "" : ", ") + inQuotes(**name);
+    }
+  }
+  return names;
+}
+
+/// Applies an override that names an element the file does not hold to the generated
+/// elements; fails, listing the names there are, when none has that name either.
+void applyToGenerated(toml::table& generated_doc, const toml::table& root, const std::string& text,
+                      Origins& generated_origins) {
+  const std::vector<std::string> parts = toml_reader::overrideKey(text);
+  const auto* a = generated_doc.get_as<toml::array>(parts[0]);
+  if (!a || !toml_reader::elementIndex(*a, parts[1])) {
+    std::string names = elementNames(generated_doc, parts[0]);
+    const std::string file_names = elementNames(root, parts[0]);
+    names += (names.empty() || file_names.empty() ? "" : ", ") + file_names;
+    throw CaseError(
+        "--set " + text, 0,
+        "cannot set " + text.substr(0, text.find('=')) + ": there is no " + parts[0] + " named " +
+            inQuotes(parts[1]) +
+            (names.empty() ? " (the case has none)" : " (" + parts[0] + "s: " + names + ")"));
+  }
+  toml_reader::applyOverride(generated_doc, text, generated_origins);
+}
+
+/// Whether the override `text` addresses by name ("probe.wall_a0.radius") an element of
+/// [[fluid]], [[body]] or [[probe]] that `root` does not hold: it may be one that
+/// [green_water] generates, known only once the table is expanded.
+bool namesAbsentElement(const toml::table& root, const std::string& text) {
+  const std::vector<std::string> parts = toml_reader::overrideKey(text);
+  if (parts.size() < 2 || toml_reader::parseIndex(parts[1])) return false;
+  if (parts[0] != "fluid" && parts[0] != "body" && parts[0] != "probe") return false;
+  const auto* a = root.get_as<toml::array>(parts[0]);
+  return !a || !a->is_array_of_tables() || !toml_reader::elementIndex(*a, parts[1]);
+}
+
+CaseConfig buildCase(const toml::table& root, const Origins& origins,
+                     const std::vector<std::string>& deferred) {
   const TableReader top(&root, "", "the top level", origins);
   top.expectKeys({"case", "particles", "time", "physics", "method", "domain", "output", "fluid",
                   "body", "probe", "green_water"});
@@ -487,50 +561,51 @@ CaseConfig buildCase(const toml::table& root, const Origins& origins) {
   readDomain(top, c.domain);
   readOutput(top, c.output);
 
-  const auto fluids = top.tableArray("fluid");
-  GreenWaterParts generated;
+  // The elements [green_water] generates are read back from their TOML, as the file's are,
+  // after the overrides that name them (`deferred`) are applied: one validation for both.
+  GreenWaterParts expanded;
   c.green_water = green_water;
-  if (green_water) generated = expandGreenWater(*green_water, c.particles.spacing);
-  if (fluids.empty() && generated.fluids.empty()) {
+  if (green_water) {
+    expanded = expandGreenWater(*green_water, c.particles.spacing);
+    // The generated fluids lie in the generated tank by construction, but a [domain] given
+    // beside [green_water] may still cut them (found by the fuzzer: the case as run, with the
+    // fluids written out, was then refused).
+    checkGeneratedInDomain(c, expanded, top);
+  }
+  toml::table generated_doc = toml_reader::parseDocument(
+      elementsToToml(expanded.fluids, expanded.bodies, expanded.probes), origins.file());
+  Origins generated_origins(origins.file(), green_water ? green_water->line : 1);
+  for (const std::string& o : deferred) {
+    applyToGenerated(generated_doc, root, o, generated_origins);
+  }
+  const TableReader generated(&generated_doc, "", "[green_water]", generated_origins);
+
+  std::vector<TableReader> fluid_tables = generatedTables(generated, "fluid");
+  std::vector<TableReader> body_tables = generatedTables(generated, "body");
+  std::vector<TableReader> probe_tables = generatedTables(generated, "probe");
+  // The file's elements come after the generated ones (docs/case-format.md).
+  for (const TableReader& r : top.tableArray("fluid")) fluid_tables.push_back(r);
+  for (const TableReader& r : top.tableArray("body")) body_tables.push_back(r);
+  for (const TableReader& r : top.tableArray("probe")) probe_tables.push_back(r);
+  if (fluid_tables.empty()) {
     top.fail("fluid", "the case has no [[fluid]]: at least one fluid region is required");
   }
   std::vector<std::pair<std::string, int>> seen;
-  for (const auto& f : generated.fluids) seen.emplace_back(f.name, f.line);
-  for (const auto& r : fluids) {
+  for (const TableReader& r : fluid_tables) {
     c.fluids.push_back(readFluid(r));
     checkUnique(r, c.fluids.back().name, "fluid", seen);
   }
   seen.clear();
-  for (const auto& b : generated.bodies) seen.emplace_back(b.name, b.line);
-  c.bodies = generated.bodies;
-  for (const auto& r : top.tableArray("body")) {
+  for (const TableReader& r : body_tables) {
     c.bodies.push_back(readBody(r));
     checkUnique(r, c.bodies.back().name, "body", seen);
   }
   seen.clear();
-  for (const auto& p : generated.probes) seen.emplace_back(p.name, p.line);
-  const auto probes = top.tableArray("probe");
-  for (const auto& r : probes) {
+  for (const TableReader& r : probe_tables) {
     c.probes.push_back(readProbe(r));
     checkUnique(r, c.probes.back().name, "probe", seen);
   }
-  checkGeometry(c, fluids, probes);  // the file's fluids and probes
-  // The generated fluids lie in the generated tank by construction, but a [domain] given
-  // beside [green_water] may still cut them (found by the fuzzer: the case as run, with the
-  // fluids written out, was then refused).
-  if (c.domain.has_bounds) {
-    const Bounds domain{c.domain.min, c.domain.max};
-    for (const FluidRegion& f : generated.fluids) {
-      const Bounds fb = boundsOf(f.shape);
-      if (!contains(domain, fb)) {
-        top.fail("green_water", "the green-water fluid " + inQuotes(f.name) +
-                                    " extends outside the domain " + describeExcess(fb, domain) +
-                                    ": widen [domain] min/max or remove [domain]");
-      }
-    }
-  }
-  c.fluids.insert(c.fluids.begin(), generated.fluids.begin(), generated.fluids.end());
-  c.probes.insert(c.probes.begin(), generated.probes.begin(), generated.probes.end());
+  checkGeometry(c, fluid_tables, probe_tables);
   return c;
 }
 
@@ -545,8 +620,15 @@ CaseConfig loadCaseFromString(std::string_view text, const std::string& source_n
   }
   toml::table root = toml_reader::parseDocument(text, source_name);
   Origins origins(source_name);
-  for (const auto& o : overrides) toml_reader::applyOverride(root, o, origins);
-  return buildCase(root, origins);
+  std::vector<std::string> deferred;  // overrides of generated elements, applied after expansion
+  for (const auto& o : overrides) {
+    if (namesAbsentElement(root, o)) {
+      deferred.push_back(o);
+    } else {
+      toml_reader::applyOverride(root, o, origins);
+    }
+  }
+  return buildCase(root, origins, deferred);
 }
 
 CaseConfig loadCase(const std::string& path, const std::vector<std::string>& overrides) {

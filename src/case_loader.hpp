@@ -37,6 +37,10 @@ CaseConfig loadCaseFromString(std::string_view text, const std::string& source_n
 /// back into an equal CaseConfig.
 std::string caseToToml(const CaseConfig& config);
 
+/// The [[fluid]], [[body]] and [[probe]] elements of caseToToml, alone.
+std::string elementsToToml(const std::vector<FluidRegion>& fluids, const std::vector<Body>& bodies,
+                           const std::vector<ProbeConfig>& probes);
+
 /// caseToToml without the case's description, which documents a run and changes none of it:
 /// two runs are of the same case when these texts are equal (a study's member folders, a
 /// checkpoint's resume).

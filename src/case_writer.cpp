@@ -163,13 +163,20 @@ std::string caseToToml(const CaseConfig& c) {
      << "vtk = " << (c.output.vtk ? "true" : "false") << "\n"
      << "log_every_step = " << (c.output.log_every_step ? "true" : "false") << "\n"
      << "width = " << num(c.output.width) << "\n\n";
-  for (const FluidRegion& f : c.fluids) {
+  os << elementsToToml(c.fluids, c.bodies, c.probes);
+  return os.str();
+}
+
+std::string elementsToToml(const std::vector<FluidRegion>& fluids, const std::vector<Body>& bodies,
+                           const std::vector<ProbeConfig>& probes) {
+  std::ostringstream os;
+  for (const FluidRegion& f : fluids) {
     os << "[[fluid]]\n"
        << "name = " << str(f.name) << "\n"
        << "velocity = " << point(f.velocity) << "\n"
        << f.shape.kind << " = " << shapeValue(f.shape) << "\n\n";
   }
-  for (const Body& b : c.bodies) {
+  for (const Body& b : bodies) {
     os << "[[body]]\nname = " << str(b.name) << "\n";
     if (b.shapes.size() == 1) {
       os << b.shapes[0].kind << " = " << shapeValue(b.shapes[0]) << "\n\n";
@@ -179,7 +186,7 @@ std::string caseToToml(const CaseConfig& c) {
     for (const Shape& s : b.shapes) os << "  { " << s.kind << " = " << shapeValue(s) << " },\n";
     os << "]\n\n";
   }
-  for (const ProbeConfig& p : c.probes) writeProbe(os, p);
+  for (const ProbeConfig& p : probes) writeProbe(os, p);
   return os.str();
 }
 

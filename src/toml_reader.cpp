@@ -43,6 +43,8 @@ std::string trim(std::string_view s) {
   return std::string(s.substr(b, s.find_last_not_of(" \t") - b + 1));
 }
 
+}  // namespace
+
 std::optional<std::size_t> parseIndex(std::string_view s) {
   if (s.empty() || s.size() > 9 ||
       !std::all_of(s.begin(), s.end(), [](char ch) { return ch >= '0' && ch <= '9'; })) {
@@ -51,7 +53,17 @@ std::optional<std::size_t> parseIndex(std::string_view s) {
   return static_cast<std::size_t>(std::stoul(std::string(s)));
 }
 
-}  // namespace
+std::optional<std::size_t> elementIndex(const toml::array& a, std::string_view part) {
+  if (const auto index = parseIndex(part)) {
+    if (*index < a.size()) return index;
+    return std::nullopt;
+  }
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const auto* t = a.get(i)->as_table();
+    if (t && t->get_as<std::string>("name") && **t->get_as<std::string>("name") == part) return i;
+  }
+  return std::nullopt;
+}
 
 // ---- Origins ------------------------------------------------------------------------------
 
@@ -72,8 +84,9 @@ std::string Origins::fileOf(const toml::node* node) const {
 }
 
 int Origins::lineOf(const toml::node* node) const {
+  if (node && overrides_.count(node)) return 0;
+  if (fixed_line_ > 0) return fixed_line_;
   if (!node) return 1;
-  if (overrides_.count(node)) return 0;
   // Tables made implicitly (by a dotted header or an override path) may have no position.
   return std::max(1, static_cast<int>(node->source().begin.line));
 }
@@ -487,14 +500,11 @@ void TableReader::failHere(const std::string& message) const {
 
 // ---- overrides ----------------------------------------------------------------------------
 
-void applyOverride(toml::table& root, const std::string& text, Origins& origins) {
-  const std::string where = "--set " + text;
-  auto fail = [&](const std::string& message) { throw CaseError(where, 0, message); };
+std::vector<std::string> overrideKey(const std::string& text) {
+  auto fail = [&](const std::string& message) { throw CaseError("--set " + text, 0, message); };
   const auto eq = text.find('=');
   if (eq == std::string::npos) fail("an override must be KEY=VALUE, e.g. time.end=0.5");
   const std::string key = trim(std::string_view(text).substr(0, eq));
-  const std::string value_text = trim(std::string_view(text).substr(eq + 1));
-
   std::vector<std::string> parts;
   for (std::size_t start = 0;;) {
     const auto dot = key.find('.', start);
@@ -503,6 +513,15 @@ void applyOverride(toml::table& root, const std::string& text, Origins& origins)
     if (dot == std::string::npos) break;
     start = dot + 1;
   }
+  return parts;
+}
+
+void applyOverride(toml::table& root, const std::string& text, Origins& origins) {
+  const std::string where = "--set " + text;
+  auto fail = [&](const std::string& message) { throw CaseError(where, 0, message); };
+  const std::vector<std::string> parts = overrideKey(text);
+  const std::string key = trim(std::string_view(text).substr(0, text.find('=')));
+  const std::string value_text = trim(std::string_view(text).substr(text.find('=') + 1));
 
   toml::table parsed;
   try {
@@ -535,11 +554,17 @@ void applyOverride(toml::table& root, const std::string& text, Origins& origins)
       }
       next = t->get(part);
     } else if (auto* a = current->as_array()) {
-      const auto index = parseIndex(part);
-      if (!index) fail("cannot set " + key + ": " + parent_path + " is an array, use an index");
-      if (*index >= a->size()) {
+      const auto index = elementIndex(*a, part);
+      if (!index && parseIndex(part)) {
         fail("cannot set " + key + ": " + parent_path + " has " + std::to_string(a->size()) +
              " element(s), no index " + part);
+      }
+      if (!index && !a->is_array_of_tables()) {
+        fail("cannot set " + key + ": " + parent_path + " is an array, use an index");
+      }
+      if (!index) {
+        fail("cannot set " + key + ": " + parent_path + " has no element named " + inQuotes(part) +
+             ": address an element by its name or by its index from 0");
       }
       if (last) {
         value.visit([&](auto&& v) {

@@ -4,6 +4,7 @@
 
 #include <functional>
 #include <limits>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <unordered_map>
@@ -20,6 +21,9 @@ namespace greenmps::toml_reader {
 class Origins {
  public:
   explicit Origins(std::string file) : file_(std::move(file)) {}
+  /// A document made from the case rather than read from it (the elements [green_water]
+  /// generates): every node an override did not write is reported at `line` of `file`.
+  Origins(std::string file, int line) : file_(std::move(file)), fixed_line_(line) {}
   const std::string& file() const { return file_; }
 
   /// Marks `node` and every node below it as written by the override `text`.
@@ -34,6 +38,7 @@ class Origins {
 
  private:
   std::string file_;
+  int fixed_line_ = 0;  // 0: each node's own source line
   std::unordered_map<const toml::node*, std::string> overrides_;
 };
 
@@ -70,10 +75,21 @@ toml::table parseDocument(std::string_view text, const std::string& source_name)
 double toNumber(const toml::node& node, const std::string& path, const Origins& origins);
 Point2 toPoint(const toml::node& node, const std::string& path, const Origins& origins);
 
+/// An array index of an override key: digits only ("3"); nullopt for anything else.
+std::optional<std::size_t> parseIndex(std::string_view s);
+
+/// The parts of the key of the override "dotted.key=VALUE" ({"dotted", "key"}). Throws
+/// CaseError with FILE "--set TEXT" and line 0 when there is no '=' or a part is empty.
+std::vector<std::string> overrideKey(const std::string& text);
+
+/// The element of the array `a` that the key part `part` addresses: an index from 0, or the
+/// table element whose `name` is `part`; nullopt when there is none.
+std::optional<std::size_t> elementIndex(const toml::array& a, std::string_view part);
+
 /// Applies the override "dotted.key=VALUE" to `root` and marks what it wrote in `origins`.
 /// VALUE is TOML (text that does not parse is taken as a string); array elements are addressed
-/// by index ("probe.0.radius"); missing tables are created. Throws CaseError with FILE
-/// "--set TEXT" and line 0.
+/// by index ("probe.0.radius") or by name ("probe.wall_right.region"); missing tables are
+/// created. Throws CaseError with FILE "--set TEXT" and line 0.
 void applyOverride(toml::table& root, const std::string& text, Origins& origins);
 
 /// Reads one table of the schema. The table may be absent (null): optional keys then give

@@ -55,6 +55,18 @@ foreach(case ${SHIPPED_CASES})
                        PASS_REGULAR_EXPRESSION "particles: total=[0-9]+ fluid=[0-9]+ wall=[0-9]+ dummy=[0-9]+")
 endforeach()
 
+# check names the elements --set addresses, and --set reaches a generated probe by name.
+add_test(NAME check_set_generated_probe
+         COMMAND greenmps check ${CMAKE_SOURCE_DIR}/cases/green-water/c4-none.toml
+                 --set probe.pressure_c0.radius=3 --out ${VAL}/check/set-generated-probe)
+set_tests_properties(check_set_generated_probe PROPERTIES LABELS validation
+                     PASS_REGULAR_EXPRESSION "probes \\(5\\): wall_a0, deck_b0, pressure_c0, wave_wp0, volume_r0")
+add_test(NAME check_set_unknown_generated_probe
+         COMMAND greenmps check ${CMAKE_SOURCE_DIR}/cases/green-water/c4-none.toml
+                 --set probe.c0.radius=3 --out ${VAL}/check/set-unknown-generated-probe)
+set_tests_properties(check_set_unknown_generated_probe PROPERTIES LABELS validation
+                     PASS_REGULAR_EXPRESSION "^--set probe.c0.radius=3:0: cannot set probe.c0.radius: there is no probe named .c0. .probes: .wall_a0.")
+
 # Hydrostatics (SPEC §4, §6): pressure at a point, wall and floor forces after 0.5 s.
 # The still-water speed criterion (< 1 % of sqrt(gH)) is not met yet: reported, see
 # docs/validation.md.

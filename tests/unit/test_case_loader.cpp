@@ -678,16 +678,20 @@ TEST(CaseLoader, OverridesAreAppliedBeforeValidation) {
   EXPECT_EQ(m.method.collision, "koshizuka");
 }
 
+/// The error that loading kRich with `overrides` gives (at line 0, an override's), or
+/// "no error".
+std::string richOverrideError(const std::vector<std::string>& overrides) {
+  try {
+    loadCaseFromString(kRich, "rich.toml", overrides);
+  } catch (const CaseError& e) {
+    EXPECT_EQ(e.line(), 0);
+    return e.what();
+  }
+  return "no error";
+}
+
 TEST(CaseLoader, OverrideErrorsNameTheOverride) {
-  auto what = [](const std::vector<std::string>& overrides) {
-    try {
-      loadCaseFromString(kRich, "rich.toml", overrides);
-    } catch (const CaseError& e) {
-      EXPECT_EQ(e.line(), 0);
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
+  const auto what = richOverrideError;
   EXPECT_EQ(what({"time.end=abc"}), "--set time.end=abc:0: time.end must be a number, got string");
   EXPECT_EQ(what({"method.pressure_gradiant=sum"}),
             "--set method.pressure_gradiant=sum:0: unknown key \"pressure_gradiant\" in [method] "
@@ -717,6 +721,31 @@ TEST(CaseLoader, OverrideErrorsNameTheOverride) {
   // With several overrides, the one that is wrong is named.
   EXPECT_EQ(what({"time.end=0.5", "method.re_small=1"}),
             "--set method.re_small=1:0: method.re_small = 1 must be >= 1.5");
+}
+
+TEST(CaseLoader, OverridesAddressElementsByName) {
+  // By name, as by index: probe 2 is "pressure_c0", fluid 1 "downstream".
+  const CaseConfig c = loadCaseFromString(
+      kRich, "rich.toml", {"probe.pressure_c0.radius=2.5", "fluid.downstream.velocity=[1,0]"});
+  EXPECT_EQ(c.probes[2].radius, 2.5);
+  EXPECT_EQ(c.fluids[1].velocity, (Point2{1.0, 0.0}));
+  // A renamed element answers to its new name in the overrides that follow.
+  const CaseConfig r =
+      loadCaseFromString(kRich, "rich.toml", {"probe.front.name=surge", "probe.surge.type=front"});
+  EXPECT_EQ(r.probes[5].name, "surge");
+  const auto what = richOverrideError;
+  // The value is checked as the file's would be, and the message uses the name given.
+  EXPECT_EQ(what({"probe.pressure_c0.radius=-1"}),
+            "--set probe.pressure_c0.radius=-1:0: probe.2.radius = -1 must be > 0");
+  // A name that no element has lists the names there are.
+  EXPECT_EQ(what({"probe.c0.radius=2"}),
+            "--set probe.c0.radius=2:0: cannot set probe.c0.radius: there is no probe named "
+            "\"c0\" (probes: \"deck_b0\", \"wall_a0\", \"pressure_c0\", \"wave_wp0\", "
+            "\"volume_r0\", \"front\")");
+  // An array of numbers has no names.
+  EXPECT_EQ(what({"fluid.0.box.max.y=1"}),
+            "--set fluid.0.box.max.y=1:0: cannot set fluid.0.box.max.y: fluid.0.box.max is an "
+            "array, use an index");
 }
 
 /// Every field except the source lines, which differ between the file and its re-serialisation.

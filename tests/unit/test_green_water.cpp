@@ -141,6 +141,62 @@ TEST(GreenWater, UserProbesAndBodiesAreKept) {
   }
 }
 
+TEST(GreenWater, OverridesReachTheGeneratedElementsByName) {
+  // The probes, bodies and fluids [green_water] generates are not in the file: an override
+  // that names one is applied once the table is expanded, and checked as the file's are.
+  const CaseConfig c = loadCaseFromString(
+      gwCase(0.3, 16), "c.toml",
+      {"probe.pressure_c0.radius=3", "probe.pressure_c0.from=all",
+       "fluid.reservoir.velocity=[0.1, 0]", "probe.wave_wp0.name=wp0", "probe.wp0.width=2"});
+  std::size_t found = 0;
+  for (const ProbeConfig& p : c.probes) {
+    if (p.name == "pressure_c0") {
+      EXPECT_EQ(p.radius, 3.0);
+      EXPECT_EQ(p.from, "all");
+      ++found;
+    }
+    if (p.name == "wp0") {
+      EXPECT_EQ(p.width, 2.0);
+      ++found;
+    }
+  }
+  EXPECT_EQ(found, 2u);
+  EXPECT_EQ(c.fluids.front().name, "reservoir");
+  EXPECT_EQ(c.fluids.front().velocity, (Point2{0.1, 0.0}));
+  // The case as run holds the overridden element, so a resume sees the same case.
+  const CaseConfig again = loadCaseFromString(caseToToml(c), "case.toml");
+  EXPECT_EQ(caseToToml(again), caseToToml(c));
+  // Without overrides the generated elements read back unchanged.
+  const CaseConfig plain = loadCaseFromString(gwCase(0.3, 16), "c.toml");
+  EXPECT_EQ(plain.probes.size(), 5u);
+  EXPECT_EQ(plain.probes[2].radius, 2.1);
+
+  auto what = [](const std::string& override_text) {
+    try {
+      loadCaseFromString(gwCase(0.3, 16), "c.toml", {override_text});
+    } catch (const CaseError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(what("probe.pressure_c0.radius=-1"),
+            "--set probe.pressure_c0.radius=-1:0: probe.pressure_c0.radius = -1 must be > 0");
+  EXPECT_EQ(what("probe.c0.radius=2"),
+            "--set probe.c0.radius=2:0: cannot set probe.c0.radius: there is no probe named "
+            "\"c0\" (probes: \"wall_a0\", \"deck_b0\", \"pressure_c0\", \"wave_wp0\", "
+            "\"volume_r0\")");
+  EXPECT_EQ(what("probe.wall_a0.body=zz"),
+            "--set probe.wall_a0.body=zz:0: probe \"wall_a0\": there is no [[body]] named "
+            "\"zz\" (bodies: \"tank\", \"structure\", \"a0\")");
+  EXPECT_EQ(what("fluid.reservoir.box={min=[0,0],max=[3,0.3]}"),
+            "--set fluid.reservoir.box={min=[0,0],max=[3,0.3]}:0: fluid \"reservoir\" extends "
+            "outside the tank \"tank\" (x 0.00..3.00 vs 0.00..1.00)");
+  // A clash made by a rename is reported at the override, the first use at [green_water].
+  EXPECT_EQ(what("probe.wave_wp0.name=wall_a0"),
+            "--set probe.wave_wp0.name=wall_a0:0: probe name \"wall_a0\" is used twice (first at "
+            "line 6)");
+}
+
 struct ProtectionCase {
   std::string type;
   std::string orientation;
