@@ -202,20 +202,43 @@ class Run:
 
 
 def apply_overrides(doc, overrides):
-    """A copy of the TOML document `doc` with "dotted.key=VALUE" overrides applied (as --set)."""
+    """A copy of the TOML document `doc` with "dotted.key=VALUE" overrides applied (as --set):
+    an array element by its index or its name. An override of an element the document does
+    not hold (one [green_water] generates) is left out: the report reads only green_water."""
     import copy
     out = copy.deepcopy(doc)
     for o in overrides:
         key, _, text = o.partition("=")
+        key, text = key.strip(), text.strip()
         try:
             value = tomllib.loads("v = " + text)["v"]
         except tomllib.TOMLDecodeError:
             value = text
         node = out
         parts = key.split(".")
-        for part in parts[:-1]:
-            node = node.setdefault(part, {})
-        node[parts[-1]] = value
+        for i, part in enumerate(parts):
+            last = i + 1 == len(parts)
+            if isinstance(node, list):
+                named = [j for j, e in enumerate(node)
+                         if isinstance(e, dict) and e.get("name") == part]
+                index = int(part) if part.isdigit() else (named[0] if named else None)
+                if index is None or index >= len(node):
+                    break
+                if last:
+                    node[index] = value
+                else:
+                    node = node[index]
+            elif isinstance(node, dict):
+                if last:
+                    node[part] = value
+                elif part in node:
+                    node = node[part]
+                elif part in ("fluid", "body", "probe") and not parts[i + 1].isdigit():
+                    break  # an element [green_water] generates
+                else:
+                    node = node.setdefault(part, {})
+            else:
+                break
     return out
 
 

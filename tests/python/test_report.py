@@ -208,6 +208,16 @@ class Verdicts(unittest.TestCase):
         self.assertEqual(out["green_water"]["protection"]["type"], "solid")
         self.assertEqual(out["case"]["name"], "x")
         self.assertEqual(doc["green_water"]["h0"], 0.3)  # the base is not modified
+        # Array elements by index or by name, as --set addresses them; an element the file does
+        # not hold (one [green_water] generates) is passed over, not an error.
+        doc = {"green_water": {"h0": 0.3},
+               "probe": [{"name": "a", "radius": 2.1}, {"name": "b", "radius": 2.1}]}
+        out = report.apply_overrides(doc, ["probe.0.radius=3", "probe.b.radius = 4",
+                                           "probe.pressure_c0.radius=5", "fluid.reservoir.x=1",
+                                           "green_water.h0=0.171"])
+        self.assertEqual([p["radius"] for p in out["probe"]], [3, 4])
+        self.assertNotIn("fluid", out)
+        self.assertEqual(out["green_water"]["h0"], 0.171)
 
 
 class Ensembles(unittest.TestCase):
