@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the case-loader fuzz target (tests/fuzz/) with Debian's clang-14 libFuzzer plus
-# address and undefined-behaviour sanitizers, seeds the corpus from cases/ and tests/bad-cases/,
-# and fuzzes for a bounded time. Any crash, sanitizer report or escaped exception fails.
+# address and undefined-behaviour sanitizers, seeds the corpus from cases/, tests/bad-cases/
+# and tests/fuzz/seeds/ ("#set " lines there are overrides), and fuzzes for a bounded time.
+# Any crash, sanitizer report or escaped exception fails.
 # Usage: scripts/fuzz.sh [SECONDS] (default 60); GREENMPS_FUZZ_DIR sets the work folder
 # (default build/fuzz); crashes are saved there as crash-*.
 set -euo pipefail
@@ -40,7 +41,7 @@ for p in "${pids[@]}"; do
   wait "$p"
 done
 "$cxx" -fsanitize=fuzzer,address,undefined "${objects[@]}" -o "$dir/fuzz_case_loader"
-cp cases/*.toml cases/green-water/*.toml tests/bad-cases/*.toml "$dir/corpus/"
+cp cases/*.toml cases/green-water/*.toml tests/bad-cases/*.toml tests/fuzz/seeds/*.toml "$dir/corpus/"
 echo "fuzz: $seconds s on the case loader, corpus $(ls "$dir/corpus" | wc -l) files"
 set +e
 "$dir/fuzz_case_loader" -max_total_time="$seconds" -max_len=65536 -timeout=10 \

@@ -494,6 +494,10 @@ std::vector<TableReader> generatedTables(const TableReader& generated, std::stri
   if (!node) return out;
   for (const toml::node& element : *node->as_array()) {
     const toml::table* t = element.as_table();
+    if (!t) {  // an override replaced the element itself (probe.wall_a0=3)
+      generated.origins().fail(&element, std::string(key) + " elements must be tables, got " +
+                                             toml_reader::typeName(element));
+    }
     const auto name = t->get_as<std::string>("name");
     out.emplace_back(t, std::string(key) + "." + (name ? **name : std::string("?")),
                      "[[" + std::string(key) + "]]", generated.origins());
@@ -540,8 +544,12 @@ bool namesAbsentElement(const toml::table& root, const std::string& text) {
   const std::vector<std::string> parts = toml_reader::overrideKey(text);
   if (parts.size() < 2 || toml_reader::parseIndex(parts[1])) return false;
   if (parts[0] != "fluid" && parts[0] != "body" && parts[0] != "probe") return false;
-  const auto* a = root.get_as<toml::array>(parts[0]);
-  return !a || !a->is_array_of_tables() || !toml_reader::elementIndex(*a, parts[1]);
+  const toml::node* node = root.get(parts[0]);
+  if (!node) return true;
+  const auto* a = node->as_array();
+  // Something else than an array of tables: the file's own error comes first.
+  if (!a || (!a->empty() && !a->is_array_of_tables())) return false;
+  return !toml_reader::elementIndex(*a, parts[1]);
 }
 
 CaseConfig buildCase(const toml::table& root, const Origins& origins,

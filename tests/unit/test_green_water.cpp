@@ -191,6 +191,10 @@ TEST(GreenWater, OverridesReachTheGeneratedElementsByName) {
   EXPECT_EQ(what("fluid.reservoir.box={min=[0,0],max=[3,0.3]}"),
             "--set fluid.reservoir.box={min=[0,0],max=[3,0.3]}:0: fluid \"reservoir\" extends "
             "outside the tank \"tank\" (x 0.00..3.00 vs 0.00..1.00)");
+  // An override of the element itself, not of one of its keys, is an error (it was read as
+  // a table before the check, found in review).
+  EXPECT_EQ(what("probe.pressure_c0=3"),
+            "--set probe.pressure_c0=3:0: probe elements must be tables, got integer");
   // A clash made by a rename is reported at the override, the first use at [green_water].
   EXPECT_EQ(what("probe.wave_wp0.name=wall_a0"),
             "--set probe.wave_wp0.name=wall_a0:0: probe name \"wall_a0\" is used twice (first at "
