@@ -500,10 +500,22 @@ void TableReader::failHere(const std::string& message) const {
 
 // ---- overrides ----------------------------------------------------------------------------
 
+namespace {
+
+/// Said of an override that looks like part of a value the shell cut up.
+constexpr const char* kShellHint =
+    ": the shell may have split the override at a space or expanded its braces; quote it "
+    "whole, e.g. --set 'fluid.0.box = { min = [0, 0], max = [0.3, 0.6] }'";
+
+}  // namespace
+
 std::vector<std::string> overrideKey(const std::string& text) {
   auto fail = [&](const std::string& message) { throw CaseError("--set " + text, 0, message); };
   const auto eq = text.find('=');
-  if (eq == std::string::npos) fail("an override must be KEY=VALUE, e.g. time.end=0.5");
+  if (eq == std::string::npos) {
+    fail("an override must be KEY=VALUE, e.g. time.end=0.5" +
+         std::string(text.find_first_of("[]{},") != std::string::npos ? kShellHint : ""));
+  }
   const std::string key = trim(std::string_view(text).substr(0, eq));
   std::vector<std::string> parts;
   for (std::size_t start = 0;;) {
@@ -530,6 +542,11 @@ void applyOverride(toml::table& root, const std::string& text, Origins& origins)
     parsed = toml::table{};
   }
   if (parsed.size() != 1 || !parsed.contains("v")) {
+    // A bare word is a string (sum); text with brackets that is not TOML is most likely a
+    // value the shell split at a space or whose braces it expanded.
+    if (value_text.find_first_of("[]{}") != std::string::npos) {
+      fail("the value " + inQuotes(value_text) + " is not TOML" + kShellHint);
+    }
     parsed = toml::table{{"v", value_text}};
   }
   toml::node& value = *parsed.get("v");

@@ -718,6 +718,16 @@ TEST(CaseLoader, OverrideErrorsNameTheOverride) {
             "--set probe.1.region.min=[0,0]:0: missing required key probe.1.region.max");
   EXPECT_EQ(what({"body.5.name=x"}),
             "--set body.5.name=x:0: cannot set body.5.name: body has 2 element(s), no index 5");
+  // Pieces of a value the shell split (at the space of "[1, 0]") or whose braces it expanded
+  // ({min=[0,0],max=[1,1]} becomes four words) say so.
+  const std::string hint =
+      ": the shell may have split the override at a space or expanded its braces; quote it "
+      "whole, e.g. --set 'fluid.0.box = { min = [0, 0], max = [0.3, 0.6] }'";
+  EXPECT_EQ(what({"fluid.1.velocity=[1,"}),
+            "--set fluid.1.velocity=[1,:0: the value \"[1,\" is not TOML" + hint);
+  EXPECT_EQ(what({"0]"}), "--set 0]:0: an override must be KEY=VALUE, e.g. time.end=0.5" + hint);
+  EXPECT_EQ(what({"fluid.0.box=min=[0"}),
+            "--set fluid.0.box=min=[0:0: the value \"min=[0\" is not TOML" + hint);
   // With several overrides, the one that is wrong is named.
   EXPECT_EQ(what({"time.end=0.5", "method.re_small=1"}),
             "--set method.re_small=1:0: method.re_small = 1 must be >= 1.5");
