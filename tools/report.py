@@ -566,7 +566,9 @@ def findings(best, refs, runs=()):
             statuses.setdefault(r.config, r.status)
         else:
             statuses.setdefault(r.config, "not run")
-    rows, topics = [], []  # topics[i]: (what row i is about, of which member), for the summary
+    # topics[i]: (what row i is about, of which member, whether it lacks members this study
+    # did not run), for the summary
+    rows, topics = [], []
     for what, table, attr in (("wall impulse", PAPER_WALL_REDUCTION, "IF_wall"),
                               ("mean embarked volume", PAPER_VOLUME_REDUCTION, "Vm")):
         for event, kind, orient, lb, paper in table:
@@ -581,7 +583,8 @@ def findings(best, refs, runs=()):
                 verdict += f" ({refs.mismatch(run, ref)})"
             rows.append([f"{event}: {kind} {orient} lb = {lb:.3f} m reduces the {what}",
                          f"{paper} %", "–" if ours is None else f"{ours:.0f} %", verdict])
-            topics.append((f"the {what}", f"{event} {kind} {orient} {lb * 1e3:.0f} mm"))
+            unrun = run is None and statuses.get((event, kind, orient, lb), "not run") == "not run"
+            topics.append((f"the {what}", f"{event} {kind} {orient} {lb * 1e3:.0f} mm", unrun))
     # Gratings carry smaller impulses than solid plates (same event, orientation and length).
     for event in ("C1", "C4"):
         pairs = []
@@ -599,9 +602,10 @@ def findings(best, refs, runs=()):
             ours = "; ".join(text for _, text in pairs)
         rows.append([f"{event}: gratings carry smaller impulses than solid plates (|I_F| on the "
                      "protection, N s/m)", "grating < solid", ours, verdict])
-        topics.append(("gratings against plates", event))
-    rows.append(deck_ratio_finding(refs.of_event("C1"), refs.of_event("C4")))
-    topics.append(("the C4/C1 deck-force ratio", ""))
+        topics.append(("gratings against plates", event, not pairs))
+    c1, c4 = refs.of_event("C1"), refs.of_event("C4")
+    rows.append(deck_ratio_finding(c1, c4))
+    topics.append(("the C4/C1 deck-force ratio", "", c1 is None or c4 is None))
     return ["paper finding (SPEC §4)", "paper", "ours", "verdict"], rows, topics
 
 
@@ -620,15 +624,14 @@ def findings_summary(header, rows, topics):
         counts[next(label for start, label in VERDICT_KINDS if row[3].startswith(start))] += 1
     tally = ", ".join(f"{n} {label}" for label, n in counts.items())
     lines = [f"**{tally}** (of {len(rows)} findings).", ""]
-    unrun = [i for i, row in enumerate(rows)
-             if row[3].startswith("not comparable") and row[3].endswith("not run)")]
+    unrun = [i for i, (_, _, lacks_members) in enumerate(topics) if lacks_members]
     shown = [row for i, row in enumerate(rows) if i not in unrun]
     if shown:
         lines.append(md_table(header, shown))
     if unrun:
         groups = {}
         for i in unrun:
-            what, of = topics[i]
+            what, of, _ = topics[i]
             groups.setdefault(what, []).append(of)
         parts = [f"{what} ({', '.join(x for x in ofs if x)})" if any(ofs) else what
                  for what, ofs in groups.items()]

@@ -177,12 +177,13 @@ class Verdicts(unittest.TestCase):
                 ["C1 gratings", "grating < solid", "–",
                  "not comparable (grating or solid members not run)"],
                 ["deck ratio", "≈ 10", "–", "not comparable (c1-none or c4-none not run)"]]
-        topics = [("the wall impulse", "C4 solid vertical 75 mm"),
-                  ("the wall impulse", "C1 solid horizontal 40 mm"),
-                  ("the wall impulse", "C4 solid horizontal 75 mm"),
-                  ("the wall impulse", "C4 solid vertical 40 mm"),
-                  ("the wall impulse", "C1 solid vertical 40 mm"),
-                  ("gratings against plates", "C1"), ("the C4/C1 deck-force ratio", "")]
+        topics = [("the wall impulse", "C4 solid vertical 75 mm", False),
+                  ("the wall impulse", "C1 solid horizontal 40 mm", False),
+                  ("the wall impulse", "C4 solid horizontal 75 mm", False),
+                  ("the wall impulse", "C4 solid vertical 40 mm", False),
+                  ("the wall impulse", "C1 solid vertical 40 mm", True),
+                  ("gratings against plates", "C1", True),
+                  ("the C4/C1 deck-force ratio", "", True)]
         text = report.findings_summary(header, rows, topics)
         # By hand: one of each verdict and four not comparable, of which one failed.
         self.assertIn("**1 reproduced, 1 direction only, 1 not reproduced, 4 not comparable** "
