@@ -1,6 +1,7 @@
 // greenmps command line: run and check a case (SPEC §7).
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -21,6 +22,7 @@
 #include "resume.hpp"
 #include "run.hpp"
 #include "study.hpp"
+#include "toml_reader.hpp"
 #include "version.hpp"
 
 namespace {
@@ -206,7 +208,7 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
 
 /// The command line; main() below only adds a last catch, so that nothing escapes it.
 int cliMain(int argc, char** argv) {
-  CLI::App app{"greenmps: MPS solver for green water on fixed structures"};
+  CLI::App app{"greenmps: MPS solver for green water on fixed structures", "greenmps"};
   app.set_version_flag("--version",
                        std::string(greenmps::kVersion) + " (" + greenmps::kGitCommit + ")");
   app.require_subcommand(1);
@@ -216,7 +218,7 @@ int cliMain(int argc, char** argv) {
   int threads = 0;
 
   CLI::App* run = app.add_subcommand("run", "run a case into a run folder");
-  run->add_option("case", case_path, "case file (TOML)")->required();
+  run->add_option("CASE", case_path, "case file (TOML)")->required();
   run->add_option("--out", out, "run folder (default runs/<case name>)");
   run->add_option("--threads", threads, "OpenMP threads (default: all cores)")
       ->check(CLI::Range(1, 1024));
@@ -234,7 +236,7 @@ int cliMain(int argc, char** argv) {
   run->add_flag("--force", guard.force, "run even when the memory estimate is over the limit");
 
   CLI::App* check = app.add_subcommand("check", "validate a case and write its initial state");
-  check->add_option("case", case_path, "case file (TOML)")->required();
+  check->add_option("CASE", case_path, "case file (TOML)")->required();
   check->add_option("--out", out, "folder for the initial state (default runs/<case name>)");
   check->add_option("--set", overrides, "override a case key: KEY=VALUE (dotted TOML path)");
   check
@@ -261,7 +263,7 @@ int cliMain(int argc, char** argv) {
       "study",
       "run a parameter matrix (skipping complete members, resuming interrupted ones), "
       "then report");
-  study->add_option("study", study_path, "study file (TOML)")->required();
+  study->add_option("STUDY", study_path, "study file (TOML)")->required();
   study->add_option("--jobs", study_options.jobs, "members run at once (default 1)")
       ->check(CLI::Range(1, 256));
   study
@@ -284,10 +286,33 @@ int cliMain(int argc, char** argv) {
   std::vector<std::string> report_dirs;
   std::string report_out;
   CLI::App* report = app.add_subcommand("report", "derived quantities, tables and plots");
-  report->add_option("dirs", report_dirs, "run folders or study folders")->required();
+  report->add_option("DIR", report_dirs, "run folders or study folders")->required();
   report->add_option("--out", report_out,
                      "report folder (default <study folder>/report, or ./report)");
 
+  // Without a command, the help; a mistyped one is named (CLI11 would say "A subcommand is
+  // required", as if none had been given).
+  if (argc == 1) {
+    std::cout << app.help();
+    return 2;
+  }
+  const std::vector<CLI::App*> commands = app.get_subcommands({});
+  if (argv[1][0] != '-' && std::none_of(commands.begin(), commands.end(),
+                                        [&](CLI::App* c) { return c->get_name() == argv[1]; })) {
+    std::string names, suggestion;
+    int best = 3;  // suggest a command within edit distance 2
+    for (const CLI::App* c : commands) {
+      names += (names.empty() ? "" : ", ") + c->get_name();
+      const int d = greenmps::toml_reader::editDistance(c->get_name(), argv[1]);
+      if (d < best) {
+        best = d;
+        suggestion = " (did you mean \"" + c->get_name() + "\"?)";
+      }
+    }
+    std::fprintf(stderr, "greenmps: unknown command \"%s\"%s; the commands: %s (greenmps --help)\n",
+                 argv[1], suggestion.c_str(), names.c_str());
+    return 2;
+  }
   CLI11_PARSE(app, argc, argv);
   try {
     if (run->parsed())

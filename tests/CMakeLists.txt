@@ -55,6 +55,15 @@ foreach(case ${SHIPPED_CASES})
                        PASS_REGULAR_EXPRESSION "particles: total=[0-9]+ fluid=[0-9]+ wall=[0-9]+ dummy=[0-9]+")
 endforeach()
 
+# The command line: without a command, the help; a mistyped command is named, with the
+# nearest one.
+add_test(NAME cli_no_command COMMAND greenmps)
+set_tests_properties(cli_no_command PROPERTIES LABELS reliability
+                     PASS_REGULAR_EXPRESSION "Usage: greenmps .*Subcommands:.*run.*check.*study.*report")
+add_test(NAME cli_unknown_command COMMAND greenmps chek cases/hydrostatic.toml)
+set_tests_properties(cli_unknown_command PROPERTIES LABELS reliability
+                     PASS_REGULAR_EXPRESSION "^greenmps: unknown command \"chek\" \\(did you mean \"check\"\\?\\); the commands: run, check, bench, study, report")
+
 # check names the elements --set addresses, and --set reaches a generated probe by name.
 add_test(NAME check_set_generated_probe
          COMMAND greenmps check ${CMAKE_SOURCE_DIR}/cases/green-water/c4-none.toml
