@@ -19,6 +19,7 @@
 #include "kernel.hpp"
 #include "output.hpp"
 #include "parallel.hpp"
+#include "probes.hpp"
 #include "resume.hpp"
 #include "run.hpp"
 #include "study.hpp"
@@ -152,6 +153,7 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
   }
   const greenmps::ResourceEstimate e = guardResources(config, guard);
   const greenmps::Particles<2> p = greenmps::buildParticles(config);
+  greenmps::checkProbesCanMeasure(config, p, greenmps::guardBox(config, p));
   const greenmps::ParticleCounts c = greenmps::countParticles(p);
   const double l0 = config.particles.spacing;
   const auto small = greenmps::latticeConstants<2>(config.method.re_small * l0, l0);

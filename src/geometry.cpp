@@ -100,6 +100,19 @@ GreenWaterAsBuilt greenWaterAsBuilt(const CaseConfig& config, const Particles<2>
   return built;
 }
 
+BuiltBounds guardBox(const CaseConfig& config, const Particles<2>& p) {
+  if (config.domain.has_bounds) return {config.domain.min, config.domain.max};
+  Point2 lo{1e300, 1e300}, hi{-1e300, -1e300};
+  for (const auto& x : p.position) {
+    for (int d = 0; d < 2; ++d) {
+      lo[d] = std::min(lo[d], x[d]);
+      hi[d] = std::max(hi[d], x[d]);
+    }
+  }
+  const double margin = 0.5 * std::max(hi[0] - lo[0], hi[1] - lo[1]);
+  return {{lo[0] - margin, lo[1] - margin}, {hi[0] + margin, hi[1] + margin}};
+}
+
 bool shapeContains(const Shape& s, double x, double y, double l0, int layers) {
   if (s.kind == "box") return x > s.min[0] && x < s.max[0] && y > s.min[1] && y < s.max[1];
   if (s.kind == "polygon") return polygonContains(s.points, x, y);

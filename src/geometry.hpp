@@ -49,6 +49,10 @@ struct GreenWaterAsBuilt {
 };
 GreenWaterAsBuilt greenWaterAsBuilt(const CaseConfig& config, const Particles<2>& p);
 
+/// The guard box of a run: [domain] when given, else the initial particles' bounding box
+/// padded by half its largest side. A fluid particle that leaves it is removed.
+BuiltBounds guardBox(const CaseConfig& config, const Particles<2>& p);
+
 /// True if point (x, y) is inside the shape (tank: inside its walls, up to max.y, within
 /// `layers` l0 of the interior).
 bool shapeContains(const Shape& shape, double x, double y, double l0, int layers);

@@ -4,8 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <stdexcept>
 
+#include "case_loader.hpp"
+#include "geometry.hpp"
 #include "kernel.hpp"
 
 namespace greenmps {
@@ -184,6 +188,117 @@ std::unique_ptr<Probe<Dim>> createProbe(const ProbeConfig& c, const CaseConfig& 
   throw std::invalid_argument("probe \"" + c.name + "\": unknown type \"" + c.type +
                               "\": valid types are \"force\", \"pressure\", \"elevation\", "
                               "\"volume\", \"front\"");
+}
+
+namespace {
+
+std::string mm(double metres) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g mm", metres * 1e3);
+  return buf;
+}
+
+std::string span(const Point2& lo, const Point2& hi) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "x %.4g..%.4g, y %.4g..%.4g m", lo[0], hi[0], lo[1], hi[1]);
+  return buf;
+}
+
+std::string at(const Point2& x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "(%.4g, %.4g)", x[0], x[1]);
+  return buf;
+}
+
+bool overlaps(const Point2& lo, const Point2& hi, const BuiltBounds& box) {
+  return lo[0] <= box.max[0] && hi[0] >= box.min[0] && lo[1] <= box.max[1] && hi[1] >= box.min[1];
+}
+
+}  // namespace
+
+void checkProbesCanMeasure(const CaseConfig& config, const Particles<2>& p,
+                           const BuiltBounds& guard) {
+  const double l0 = config.particles.spacing;
+  const std::string file = config.source_file.empty() ? "case" : config.source_file;
+  const std::string outside =
+      " lies outside the domain (" + span(guard.min, guard.max) +
+      (config.domain.has_bounds ? ", [domain]"
+                                : ", the initial particles' box padded by half its size") +
+      "), where no fluid stays: a particle that leaves it is removed";
+  for (const ProbeConfig& c : config.probes) {
+    auto refuse = [&](const std::string& why) {
+      throw CaseError(file, c.line, "probe \"" + c.name + "\" would read 0 all run: " + why);
+    };
+    if (c.type == "force") {
+      const int body = config.bodyIndex(c.body);
+      Point2 lo{1e300, 1e300}, hi{-1e300, -1e300};
+      std::size_t walls = 0, inside = 0;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        if (p.kind[i] != Kind::wall || p.body[i] != body) continue;
+        ++walls;
+        inside += inRegion<2>(c, p.position[i]);
+        for (int d = 0; d < 2; ++d) {
+          lo[d] = std::min(lo[d], p.position[i][d]);
+          hi[d] = std::max(hi[d], p.position[i][d]);
+        }
+      }
+      if (walls == 0) refuse("body \"" + c.body + "\" has no wall particle");
+      if (inside == 0) {
+        refuse("its region (" + span(c.region_min, c.region_max) + ") holds none of the " +
+               std::to_string(walls) + " wall particles of body \"" + c.body + "\", which lie at " +
+               span(lo, hi) + "; move the region onto them or leave it out (the whole body)");
+      }
+    } else if (c.type == "pressure") {
+      const double radius = c.radius * l0;
+      const Vec<2> point(c.point[0], c.point[1]);
+      double nearest = std::numeric_limits<double>::infinity();
+      Point2 where{0.0, 0.0};
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        if (p.kind[i] != Kind::wall) continue;
+        const double d = (p.position[i] - point).norm();
+        if (d < nearest) {
+          nearest = d;
+          where = {p.position[i][0], p.position[i][1]};
+        }
+      }
+      const std::string no_wall =
+          "none lies within its radius " + mm(radius) + " of the point " + at(c.point) +
+          (std::isfinite(nearest)
+               ? "; the nearest is at " + at(where) + ", " + mm(nearest) + " away"
+               : std::string("; the case has no wall particle"));
+      const Body* solid = nullptr;  // a body the point lies in, behind its wall particles
+      for (const Body& b : config.bodies) {
+        for (const Shape& shape : b.shapes) {
+          if (shapeContains(shape, c.point[0], c.point[1], l0, config.particles.wall_layers)) {
+            solid = &b;
+          }
+        }
+      }
+      const Point2 lo{c.point[0] - radius, c.point[1] - radius};
+      const Point2 hi{c.point[0] + radius, c.point[1] + radius};
+      if (c.from == "wall" && !(nearest < radius)) {
+        refuse("it averages wall particles (from = \"wall\") and " + no_wall +
+               ": move the point onto a wall face, or average the fluid (from = \"all\")");
+      } else if (c.from != "wall" && !overlaps(lo, hi, guard)) {
+        refuse("the point " + at(c.point) + outside);
+      } else if (c.from != "wall" && solid && !(nearest < radius)) {
+        refuse("the point lies inside body \"" + solid->name +
+               "\", behind its wall particles, where no fluid goes, and of those " + no_wall +
+               ": move the point into the fluid or onto the body's face");
+      }
+    } else if (c.type == "elevation") {
+      const double half = c.width * l0;
+      if (c.x + half < guard.min[0] || c.x - half > guard.max[0]) {
+        char x[32];
+        std::snprintf(x, sizeof x, "%.4g", c.x);
+        refuse("the line x = " + std::string(x) + " m" + outside);
+      }
+    } else if (c.type == "volume") {
+      if (!overlaps(c.region_min, c.region_max, guard)) {
+        refuse("its region (" + span(c.region_min, c.region_max) + ")" + outside);
+      }
+    }
+  }
 }
 
 template std::unique_ptr<Probe<2>> createProbe<2>(const ProbeConfig&, const CaseConfig&);

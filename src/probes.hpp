@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "case_config.hpp"
+#include "geometry.hpp"
 #include "particles.hpp"
 
 namespace greenmps {
@@ -32,5 +33,15 @@ class Probe {
 /// Throws std::invalid_argument listing the valid names for any other type.
 template <int Dim>
 std::unique_ptr<Probe<Dim>> createProbe(const ProbeConfig& config, const CaseConfig& run_case);
+
+/// Refuses, before anything is run, a probe that would read nothing for the whole run
+/// whatever the flow does: a force probe whose region holds none of its body's wall
+/// particles, a pressure probe on walls ("wall") with no wall particle within its radius or
+/// one inside a body with none within it, and a pressure, elevation or volume probe that lies
+/// wholly outside the guard box `guard` (guardBox: the domain, where fluid that leaves it is
+/// removed). `p` is the initial state (walls are fixed). Throws CaseError at the probe's line,
+/// naming where the probe could measure.
+void checkProbesCanMeasure(const CaseConfig& config, const Particles<2>& p,
+                           const BuiltBounds& guard);
 
 }  // namespace greenmps

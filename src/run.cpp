@@ -87,22 +87,11 @@ std::size_t removeOutside(Particles<2>& p, const Vec<2>& lo, const Vec<2>& hi, d
   return removed;
 }
 
-/// The guard box: [domain] when given, else the initial particles' bounding box padded by
-/// half its largest side.
+/// The guard box (guardBox, geometry.hpp) into the run state.
 void setDomain(const CaseConfig& config, const Particles<2>& p, RunState& st) {
-  if (config.domain.has_bounds) {
-    st.domain_lo = config.domain.min;
-    st.domain_hi = config.domain.max;
-    return;
-  }
-  Vec<2> lo = Vec<2>::Constant(1e300), hi = Vec<2>::Constant(-1e300);
-  for (const auto& x : p.position) {
-    lo = lo.cwiseMin(x);
-    hi = hi.cwiseMax(x);
-  }
-  const double margin = 0.5 * (hi - lo).maxCoeff();
-  st.domain_lo = {lo[0] - margin, lo[1] - margin};
-  st.domain_hi = {hi[0] + margin, hi[1] + margin};
+  const BuiltBounds box = guardBox(config, p);
+  st.domain_lo = box.min;
+  st.domain_hi = box.max;
 }
 
 /// Whether `t` has reached the next multiple of `interval` counted by `next` (within half a
@@ -199,12 +188,17 @@ RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
       l0_(config.particles.spacing),
       adapt_(config.time.courant_action == "adapt") {
   setThreadCount(options.threads);
-  // Everything that can refuse a run or a resume is checked before a file is touched.
+  // Everything that can refuse a run or a resume is checked before a file is touched: the
+  // particles are built (and the probes checked against them) before an earlier run in the
+  // folder is cleared.
   if (options.resume) {
     resumed_ = checkpointToResume(dir_, config, &resume_note_);
     if (!resume_note_.empty())
       std::fprintf(stderr, "greenmps: warning: %s\n", resume_note_.c_str());
   } else {
+    p_ = buildParticles(config_);
+    setDomain(config_, p_, st_);
+    checkProbesCanMeasure(config_, p_, {st_.domain_lo, st_.domain_hi});
     refuseOrClearEarlierRun(dir_, options.overwrite);
   }
   openFolder();
@@ -231,14 +225,12 @@ void RunLoop::buildOrRestore() {
   if (resumed_) {
     st_ = resumed_->state;
     p_ = std::move(resumed_->particles);
-  } else {
-    p_ = buildParticles(config_);
+  } else {  // p_ and the guard box were made by the constructor
     const ParticleCounts c = countParticles(p_);
     st_.initial_total = static_cast<std::int64_t>(c.total);
     st_.initial_fluid = static_cast<std::int64_t>(c.fluid);
     st_.initial_wall = static_cast<std::int64_t>(c.wall);
     st_.initial_dummy = static_cast<std::int64_t>(c.dummy);
-    setDomain(config_, p_, st_);
   }
   solver_.emplace(config_);
   if (resumed_)

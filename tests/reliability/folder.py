@@ -6,8 +6,9 @@ for byte before and after:
   again      a second `run` into a folder that holds a run exits 2, names --resume or
              --overwrite, and leaves every file as it was; so does `check` there (whose
              case.toml would replace the run's);
-  overwrite  `run --overwrite` replaces it: the series are the new run's, no snapshot or
-             checkpoint of the earlier run is left;
+  overwrite  `run --overwrite` of a case refused once its particles are built (a probe that
+             would read nothing) leaves every file as it was; one that runs replaces it: the
+             series are the new run's, no snapshot or checkpoint of the earlier run is left;
   in use     while a run is going, a second `run --overwrite` into its folder exits 2 and names
              the process that holds it; the first run goes on unharmed (stopped by SIGINT);
   resume     a `--resume` refused because a series is shorter than the checkpoint needs exits 2
@@ -85,6 +86,15 @@ def main():
     expect(check.returncode == 2 and "holds a run, whose case.toml check would replace" in
            check.stderr and contents(out) == before,
            f"check: refused in a run folder, every file as it was (exit {check.returncode})")
+
+    # Refused only once its particles are built (a probe that would read nothing: a pressure
+    # point far outside the tank), a case leaves the earlier run whole, even with --overwrite.
+    nothing = run(base + ["--out", out, "--overwrite", "--set",
+                          'probe.0 = { name = "p", type = "pressure", point = [9, 9] }'])
+    expect(nothing.returncode == 2 and 'probe "p" would read 0 all run: the point (9, 9) lies '
+           "outside the domain" in nothing.stderr and contents(out) == before,
+           f"overwrite refused: a probe that reads nothing, every file as it was (exit "
+           f"{nothing.returncode}): {nothing.stderr.strip()}")
 
     over = run(base + ["--out", out, "--overwrite", "--set", "time.end=0.005", "--set",
                        "time.snapshot_interval=0.01"])

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "case_loader.hpp"
 #include "geometry.hpp"
 #include "neighbors.hpp"
 #include "probes.hpp"
@@ -263,4 +264,84 @@ TEST(Geometry, TankOutsideStaysDummyWhenLatticeIsWider) {
   std::size_t tank = 0;
   for (std::size_t i = 0; i < p.size(); ++i) tank += p.body[i] == 0;
   EXPECT_EQ(tank, 150u);
+}
+
+TEST(Probes, AProbeThatCanReadNothingIsRefusedBeforeTheRun) {
+  CaseConfig c = probeCase();  // l0 = 5 mm, tank interior 0.1 x 0.06 m, 3 layers
+  const Particles<2> p = buildParticles(c);
+  // The guard box by hand: the particles span x −0.0125..0.1125 and y −0.0125..0.0575 (the
+  // outer dummy layer at −2.5 l0, the walls up to the tank's top); padded by half the
+  // largest side, 0.125 / 2.
+  const BuiltBounds guard = guardBox(c, p);
+  EXPECT_NEAR(guard.min[0], -0.075, 1e-12);
+  EXPECT_NEAR(guard.max[0], 0.175, 1e-12);
+  EXPECT_NEAR(guard.min[1], -0.075, 1e-12);
+  EXPECT_NEAR(guard.max[1], 0.12, 1e-12);
+
+  auto refusal = [&](const ProbeConfig& pc) {
+    c.probes = {pc};
+    c.probes[0].line = 7;
+    try {
+      checkProbesCanMeasure(c, p, guard);
+    } catch (const CaseError& e) {
+      EXPECT_EQ(e.file(), "test.toml");
+      EXPECT_EQ(e.line(), 7);
+      return e.message();
+    }
+    return std::string("accepted");
+  };
+  // Probes that measure, including a pressure point in the air above the tank (water may
+  // come) and one 2 l0 from the left wall's particles, within its radius 2.1 l0.
+  EXPECT_EQ(refusal(rightWallForce()), "accepted");
+  EXPECT_EQ(refusal(leftHalfVolume()), "accepted");
+  ProbeConfig air = probe("pressure");
+  air.point = {0.17, 0.11};
+  EXPECT_EQ(refusal(air), "accepted");
+  ProbeConfig wall = probe("pressure");
+  wall.from = "wall";
+  wall.point = {0.0075, 0.0325};  // the left wall's particle at (−0.0025, 0.0325) is 10 mm away
+  EXPECT_EQ(refusal(wall), "accepted");
+  ProbeConfig line = probe("elevation");
+  line.x = 0.03;
+  EXPECT_EQ(refusal(line), "accepted");
+  ProbeConfig solid = probe("pressure");  // inside the left wall, 3.5 mm behind its face layer
+  solid.point = {-0.006, 0.03};
+  EXPECT_EQ(refusal(solid), "accepted");
+  EXPECT_EQ(refusal(probe("front")), "accepted");
+
+  // Probes that cannot: each message says why and where the probe could measure.
+  ProbeConfig force = rightWallForce();
+  force.region_min = {0.5, -1.0};
+  EXPECT_NE(refusal(force).find("holds none of the"), std::string::npos);
+  // The water's middle: the nearest wall particles, (0.0475, −0.0025) and (0.0525, −0.0025) on the
+  // floor, are √(2.5² + 22.5²) = 22.6 mm away.
+  wall.point = {0.05, 0.02};
+  const std::string inside = refusal(wall);
+  EXPECT_TRUE(inside.starts_with(
+      "probe \"pressure\" would read 0 all run: it averages wall particles (from = \"wall\") "
+      "and none lies within its radius 10.5 mm of the point (0.05, 0.02); the nearest is at "))
+      << inside;
+  EXPECT_NE(inside.find(", 22.6 mm away: move the point onto a wall face"), std::string::npos)
+      << inside;
+  ProbeConfig far = probe("pressure");
+  far.point = {0.2, 0.02};  // 0.2 − 10.5 mm is beyond the guard box's 0.175
+  EXPECT_NE(refusal(far).find("the point (0.2, 0.02) lies outside the domain"), std::string::npos);
+  // Deeper in the left wall (its particles at x = −2.5, −7.5, −12.5 mm): the nearest wall
+  // particles, (−0.0025, 0.0275) and (−0.0025, 0.0325), are √(11.5² + 2.5²) = 11.8 mm away,
+  // beyond the radius 10.5 mm.
+  solid.point = {-0.014, 0.03};
+  EXPECT_NE(refusal(solid).find("the point lies inside body \"tank\", behind its wall "
+                                "particles, where no fluid goes, and of those none lies within "
+                                "its radius 10.5 mm of the point (-0.014, 0.03); the nearest is "
+                                "at (-0.0025, 0.0"),
+            std::string::npos)
+      << refusal(solid);
+  EXPECT_NE(refusal(solid).find("), 11.8 mm away: move the point into the fluid"),
+            std::string::npos);
+  line.x = 0.3;
+  EXPECT_NE(refusal(line).find("the line x = 0.3 m lies outside the domain"), std::string::npos);
+  ProbeConfig box = leftHalfVolume();
+  box.region_min = {0.3, 0.0};
+  box.region_max = {0.4, 1.0};
+  EXPECT_NE(refusal(box).find("lies outside the domain"), std::string::npos);
 }
