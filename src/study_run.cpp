@@ -23,7 +23,9 @@
 #include "checkpoint.hpp"
 #include "estimate.hpp"
 #include "folder_lock.hpp"
+#include "geometry.hpp"
 #include "output.hpp"
+#include "probes.hpp"
 #include "resume.hpp"
 #include "study.hpp"
 #include "version.hpp"
@@ -131,6 +133,32 @@ std::string greenmpsExecutable(const std::string& given) {
   return ec ? std::string("greenmps") : p.string();
 }
 
+namespace {
+
+/// Builds each selected member that will run from the start and checks its probes
+/// (checkProbesCanMeasure) before anything launches: a probe that would read nothing, e.g. set
+/// by the study for every member, stops the study here instead of failing member after member.
+/// A member resumed was checked when it started; one whose estimate is over a quarter of the
+/// memory is left to its own run (and its memory guard).
+void checkMembersCanMeasure(const Study& study, const std::vector<CaseConfig>& configs,
+                            const std::vector<std::size_t>& selected,
+                            const std::vector<MemberState>& states) {
+  const double budget = 0.25 * physicalMemoryBytes();
+  for (std::size_t i : selected) {
+    if (states[i] != MemberState::missing) continue;
+    if (budget > 0.0 && estimateResources(configs[i]).bytes > budget) continue;
+    const StudyMember& m = study.members[i];
+    try {
+      const Particles<2> p = buildParticles(configs[i]);
+      checkProbesCanMeasure(configs[i], p, guardBox(configs[i], p));
+    } catch (const std::runtime_error& e) {  // CaseError (FILE:LINE: …) or GeometryError
+      throw CaseError(study.file, m.line, "member " + m.name + ": " + e.what());
+    }
+  }
+}
+
+}  // namespace
+
 int runStudy(const Study& study, const StudyOptions& options) {
   // Every member, before anything runs (throws CaseError).
   const std::vector<CaseConfig> configs = loadMembers(study);
@@ -178,6 +206,7 @@ int runStudy(const Study& study, const StudyOptions& options) {
                         study.output.string() + ", they are never overwritten");
   }
   if (options.list) return 0;
+  checkMembersCanMeasure(study, configs, selected, states);
 
   // One study process at a time launches the members of a folder: a second one would start
   // the same members (refused by their run folders' locks) and record them as failed. Slurm's
