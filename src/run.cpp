@@ -87,13 +87,6 @@ std::size_t removeOutside(Particles<2>& p, const Vec<2>& lo, const Vec<2>& hi, d
   return removed;
 }
 
-/// The guard box (guardBox, geometry.hpp) into the run state.
-void setDomain(const CaseConfig& config, const Particles<2>& p, RunState& st) {
-  const BuiltBounds box = guardBox(config, p);
-  st.domain_lo = box.min;
-  st.domain_hi = box.max;
-}
-
 /// Whether `t` has reached the next multiple of `interval` counted by `next` (within half a
 /// step), advancing `next` past t when it has.
 bool due(double t, double interval, double dt, std::int64_t& next) {
@@ -197,8 +190,10 @@ RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
       std::fprintf(stderr, "greenmps: warning: %s\n", resume_note_.c_str());
   } else {
     p_ = buildParticles(config_);
-    setDomain(config_, p_, st_);
-    checkProbesCanMeasure(config_, p_, {st_.domain_lo, st_.domain_hi});
+    const BuiltBounds guard = guardBox(config_, p_);
+    st_.domain_lo = guard.min;
+    st_.domain_hi = guard.max;
+    checkProbesCanMeasure(config_, p_, guard);
     refuseOrClearEarlierRun(dir_, options.overwrite);
   }
   openFolder();
