@@ -5,7 +5,11 @@ file(GLOB UNIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*
 add_executable(unit_tests ${UNIT_TEST_SOURCES})
 target_link_libraries(unit_tests PRIVATE greenmps_core GTest::gtest GTest::gtest_main)
 target_compile_definitions(unit_tests PRIVATE GREENMPS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-gtest_discover_tests(unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+# The unit tests run two at a time (or beside a one-thread run) with OpenMP's default team of
+# one thread per core: spinning threads that share a core crawl (a 0.2 s test took 125 s), so
+# waiting threads sleep instead. Their speed is not what they test.
+gtest_discover_tests(unit_tests PROPERTIES LABELS unit ENVIRONMENT OMP_WAIT_POLICY=PASSIVE
+                     DISCOVERY_TIMEOUT 60)
 
 find_program(SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT SYSTEM_PYTHON)
