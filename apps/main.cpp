@@ -208,6 +208,55 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
   return 0;
 }
 
+/// A first argument that is neither an option nor a command: the error, naming the nearest
+/// command (CLI11 would say "A subcommand is required", as if none had been given); false
+/// when there is none.
+bool refusedUnknownCommand(CLI::App& app, const char* first) {
+  const std::vector<CLI::App*> commands = app.get_subcommands({});
+  if (first[0] != '-' && std::none_of(commands.begin(), commands.end(),
+                                      [&](CLI::App* c) { return c->get_name() == first; })) {
+    std::string names, suggestion;
+    int best = 3;  // suggest a command within edit distance 2
+    for (const CLI::App* c : commands) {
+      names += (names.empty() ? "" : ", ") + c->get_name();
+      const int d = greenmps::toml_reader::editDistance(c->get_name(), first);
+      if (d < best) {
+        best = d;
+        suggestion = " (did you mean \"" + c->get_name() + "\"?)";
+      }
+    }
+    std::fprintf(stderr, "greenmps: unknown command \"%s\"%s; the commands: %s (greenmps --help)\n",
+                 first, suggestion.c_str(), names.c_str());
+    return true;
+  }
+  return false;
+}
+
+/// The message and exit code of the error a command ended with (called in a catch block,
+/// it rethrows the current exception): 2 for an input the user can fix, 3 or 130 for a run
+/// recorded as failed or interrupted, 1 otherwise.
+int reportError() {
+  try {
+    throw;
+  } catch (const greenmps::CaseError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 2;
+  } catch (const greenmps::GeometryError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 2;
+  } catch (const greenmps::CheckpointError& e) {
+    std::fprintf(stderr, "greenmps: %s\n", e.what());
+    return 2;
+  } catch (const greenmps::RunNotRecorded& e) {  // the exit code of how it ended, as recorded
+    std::fprintf(stderr, "greenmps: error: %s\n", e.what());
+    return e.status == "failed" ? 3 : e.status == "interrupted" ? 130 : 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "greenmps: error: %s\n", e.what());
+    return 1;
+  }
+  return 1;
+}
+
 /// The command line; main() below only adds a last catch, so that nothing escapes it.
 int cliMain(int argc, char** argv) {
   CLI::App app{"greenmps: MPS solver for green water on fixed structures", "greenmps"};
@@ -292,29 +341,12 @@ int cliMain(int argc, char** argv) {
   report->add_option("--out", report_out,
                      "report folder (default <study folder>/report, or ./report)");
 
-  // Without a command, the help; a mistyped one is named (CLI11 would say "A subcommand is
-  // required", as if none had been given).
+  // Without a command, the help; a mistyped one is named.
   if (argc == 1) {
     std::cout << app.help();
     return 2;
   }
-  const std::vector<CLI::App*> commands = app.get_subcommands({});
-  if (argv[1][0] != '-' && std::none_of(commands.begin(), commands.end(),
-                                        [&](CLI::App* c) { return c->get_name() == argv[1]; })) {
-    std::string names, suggestion;
-    int best = 3;  // suggest a command within edit distance 2
-    for (const CLI::App* c : commands) {
-      names += (names.empty() ? "" : ", ") + c->get_name();
-      const int d = greenmps::toml_reader::editDistance(c->get_name(), argv[1]);
-      if (d < best) {
-        best = d;
-        suggestion = " (did you mean \"" + c->get_name() + "\"?)";
-      }
-    }
-    std::fprintf(stderr, "greenmps: unknown command \"%s\"%s; the commands: %s (greenmps --help)\n",
-                 argv[1], suggestion.c_str(), names.c_str());
-    return 2;
-  }
+  if (refusedUnknownCommand(app, argv[1])) return 2;
   CLI11_PARSE(app, argc, argv);
   try {
     if (run->parsed())
@@ -336,21 +368,8 @@ int cliMain(int argc, char** argv) {
       return greenmps::runStudy(s, study_options);
     }
     if (report->parsed()) return greenmps::runReport(report_dirs, report_out);
-  } catch (const greenmps::CaseError& e) {
-    std::fprintf(stderr, "%s\n", e.what());
-    return 2;
-  } catch (const greenmps::GeometryError& e) {
-    std::fprintf(stderr, "%s\n", e.what());
-    return 2;
-  } catch (const greenmps::CheckpointError& e) {
-    std::fprintf(stderr, "greenmps: %s\n", e.what());
-    return 2;
-  } catch (const greenmps::RunNotRecorded& e) {  // the exit code of how it ended, as recorded
-    std::fprintf(stderr, "greenmps: error: %s\n", e.what());
-    return e.status == "failed" ? 3 : e.status == "interrupted" ? 130 : 1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "greenmps: error: %s\n", e.what());
-    return 1;
+  } catch (...) {
+    return reportError();
   }
   return 0;
 }
