@@ -92,6 +92,180 @@ std::vector<double> windowMedians(const std::vector<double>& values, int windows
   return out;
 }
 
+namespace {
+
+/// What the timed steps recorded: per step its wall time, CG iterations and whether the
+/// lists were rebuilt; the totals; the bytes the solves streamed.
+struct StepRecord {
+  std::vector<double> seconds;
+  std::vector<int> iterations;
+  std::vector<int> rebuilds;
+  long total_iterations = 0;
+  int max_iterations = 0;
+  double probe_seconds = 0.0;
+  double solve_bytes = 0.0;
+  double wall = 0.0;
+  bool finite = true;
+  int last_step = 0;  // the step that became non-finite, or the last one
+};
+
+/// Steps the case `steps` times from t = 0 at dt, sampling the probes at its output interval,
+/// and records each step; stops at a non-finite step.
+StepRecord timeSteps(const CaseConfig& config, Particles<2>& p, MpsSolver<2>& solver, double dt,
+                     int steps) {
+  std::vector<std::unique_ptr<Probe<2>>> probes;
+  for (const auto& pc : config.probes) probes.push_back(createProbe<2>(pc, config));
+  const int sample_every =
+      std::max(1, static_cast<int>(std::lround(config.time.output_interval / dt)));
+  StepRecord r;
+  r.seconds.resize(static_cast<std::size_t>(steps));
+  r.iterations.resize(r.seconds.size());
+  r.rebuilds.resize(r.seconds.size());
+  const double t0 = omp_get_wtime();
+  for (int s = 1; s <= steps; ++s) {
+    const auto k = static_cast<std::size_t>(s - 1);
+    const double ts = omp_get_wtime();
+    const StepInfo info = solver.step(p, dt);
+    r.seconds[k] = omp_get_wtime() - ts;
+    r.iterations[k] = info.ppe_iterations;
+    r.rebuilds[k] = info.neighbours_rebuilt ? 1 : 0;
+    r.total_iterations += info.ppe_iterations;
+    r.max_iterations = std::max(r.max_iterations, info.ppe_iterations);
+    // Bytes a Jacobi-PCG iteration streams: CSR (4-byte float value + 2-byte column offset,
+    // or 4-byte column when wide, per off-diagonal entry, 4-byte row start, 8-byte diagonal)
+    // and the vector passes (x, r, z, q, d, 1/diag: 19 doubles per row).
+    const CsrMatrix& a = solver.lastMatrix();
+    r.solve_bytes += static_cast<double>(info.ppe_iterations + 1) *
+                     ((a.wide ? 8.0 : 6.0) * static_cast<double>(a.entries()) +
+                      (4.0 + 8.0 + 19.0 * 8.0) * static_cast<double>(a.rows));
+    if (s % sample_every == 0) {
+      const double tp = omp_get_wtime();
+      for (const auto& probe : probes) probe->sample(p);
+      r.probe_seconds += omp_get_wtime() - tp;
+    }
+    r.last_step = s;
+    if (!info.finite) {
+      r.finite = false;
+      break;
+    }
+  }
+  r.wall = omp_get_wtime() - t0;
+  return r;
+}
+
+/// The growth of the step time over the run: the median step time of each tenth of the steps
+/// (medians: a noisy machine's outliers do not move them), and what the step does in each
+/// tenth, CG iterations (mean) and list rebuilds. Empty with fewer than ten steps.
+struct Tenths {
+  static constexpr int kCount = 10;
+  std::vector<double> median_seconds;
+  std::vector<double> iterations;
+  std::vector<long> rebuilds;
+};
+
+Tenths byTenth(const StepRecord& r) {
+  Tenths t;
+  t.median_seconds = windowMedians(r.seconds, Tenths::kCount);
+  if (t.median_seconds.empty()) return t;
+  for (int w = 0; w < Tenths::kCount; ++w) {
+    const auto [lo, hi] = slice(r.seconds.size(), w, Tenths::kCount);
+    long it = 0, rebuilds = 0;
+    for (std::size_t k = lo; k < hi; ++k) {
+      it += r.iterations[k];
+      rebuilds += r.rebuilds[k];
+    }
+    t.iterations.push_back(static_cast<double>(it) / static_cast<double>(hi - lo));
+    t.rebuilds.push_back(rebuilds);
+  }
+  return t;
+}
+
+struct PhaseRow {
+  const char* name;
+  double seconds;
+};
+
+/// What the benchmark reports: the case, the timings and the machine's bandwidth.
+struct Summary {
+  int resolution = 0, steps = 0, threads = 0;
+  double dt = 0.0;
+  std::size_t particles = 0, fluid = 0, list_entries = 0;
+  double wall = 0.0, throughput = 0.0, memory = 0.0, bandwidth = 0.0, solve_bandwidth = 0.0;
+  double mean_iterations = 0.0;
+  int max_iterations = 0;
+  bool wide_columns = false;
+  std::vector<PhaseRow> phases;
+  Tenths tenths;
+};
+
+void printSummary(const Summary& b) {
+  std::printf(
+      "greenmps bench %s (%s): C4 without protection, h1/l0 = %d, dt = %.3g s, %d steps, "
+      "%d threads\n",
+      kVersion, kGitCommit, b.resolution, b.dt, b.steps, b.threads);
+  std::printf("particles: %zu (fluid %zu)   neighbour-list entries %zu\n", b.particles, b.fluid,
+              b.list_entries);
+  double accounted = 0.0;
+  for (const auto& row : b.phases) {
+    std::printf("  %-32s %8.3f s  %5.1f %%\n", row.name, row.seconds, 100.0 * row.seconds / b.wall);
+    accounted += row.seconds;
+  }
+  std::printf("  %-32s %8.3f s  %5.1f %%\n", "other", b.wall - accounted,
+              100.0 * (b.wall - accounted) / b.wall);
+  std::printf("CG iterations per step: mean %.1f, max %d; matrix columns as %s\n",
+              b.mean_iterations, b.max_iterations,
+              b.wide_columns ? "32-bit indices" : "16-bit offsets");
+  std::printf("time per step: %.3f ms\n", 1e3 * b.wall / b.steps);
+  const auto n = static_cast<double>(b.particles);
+  std::printf("peak memory: %.0f MB, %.0f bytes per particle\n", b.memory / 1e6, b.memory / n);
+  std::printf("solve bandwidth: %.2f GB/s; triad bandwidth %.2f GB/s; roofline ratio %.2f\n",
+              b.solve_bandwidth / 1e9, b.bandwidth / 1e9, b.solve_bandwidth / b.bandwidth);
+  const Tenths& t = b.tenths;
+  if (!t.median_seconds.empty()) {
+    std::printf("step time by tenth of the run (median, ms, %.3g s simulated):", b.steps * b.dt);
+    for (double v : t.median_seconds) std::printf(" %.2f", 1e3 * v);
+    std::printf("; last/first %.2f\n", t.median_seconds.back() / t.median_seconds.front());
+    std::printf("  CG iterations (mean) and list rebuilds by tenth:");
+    for (std::size_t k = 0; k < t.iterations.size(); ++k)
+      std::printf(" %.1f/%ld", t.iterations[k], t.rebuilds[k]);
+    std::printf("\n");
+  }
+  std::printf("throughput: %.0f particle-steps/s\n", b.throughput);
+}
+
+nlohmann::json toJson(const Summary& b) {
+  nlohmann::json j;
+  j["version"] = kVersion;
+  j["git_commit"] = kGitCommit;
+  j["resolution"] = b.resolution;
+  j["dt"] = b.dt;
+  j["steps"] = b.steps;
+  j["threads"] = b.threads;
+  j["particles"] = b.particles;
+  j["wall_seconds"] = b.wall;
+  j["seconds_per_step"] = b.wall / b.steps;
+  j["throughput_particle_steps_per_second"] = b.throughput;
+  j["cg_iterations_mean"] = b.mean_iterations;
+  j["cg_iterations_max"] = b.max_iterations;
+  j["peak_memory_bytes"] = b.memory;
+  j["bytes_per_particle"] = b.memory / static_cast<double>(b.particles);
+  j["triad_bandwidth"] = b.bandwidth;
+  j["solve_bandwidth"] = b.solve_bandwidth;
+  j["roofline_ratio"] = b.solve_bandwidth / b.bandwidth;
+  j["ppe_columns_wide"] = b.wide_columns;
+  for (const auto& row : b.phases) j["phases"][row.name] = row.seconds;
+  const Tenths& t = b.tenths;
+  if (!t.median_seconds.empty()) {
+    j["step_seconds_median_by_tenth"] = t.median_seconds;
+    j["step_time_growth"] = t.median_seconds.back() / t.median_seconds.front();
+    j["cg_iterations_mean_by_tenth"] = t.iterations;
+    j["neighbour_rebuilds_by_tenth"] = t.rebuilds;
+  }
+  return j;
+}
+
+}  // namespace
+
 int runBench(const BenchOptions& o) {
   // The results file is opened before any compute, so a bad path costs nothing.
   std::ofstream json_out(o.json_path);
@@ -118,136 +292,38 @@ int runBench(const BenchOptions& o) {
   Particles<2> p = buildParticles(config);
   MpsSolver<2> solver(config);
   solver.initialize(p);
-  std::vector<std::unique_ptr<Probe<2>>> probes;
-  for (const auto& pc : config.probes) probes.push_back(createProbe<2>(pc, config));
-
-  long iterations = 0;
-  int max_iterations = 0;
-  double probe_time = 0.0;
-  double solve_bytes = 0.0;
-  const int sample_every =
-      std::max(1, static_cast<int>(std::lround(config.time.output_interval / dt)));
-  std::vector<double> step_seconds(static_cast<std::size_t>(o.steps));
-  std::vector<int> step_iterations(step_seconds.size()), step_rebuilds(step_seconds.size());
-  const double t0 = omp_get_wtime();
-  for (int s = 1; s <= o.steps; ++s) {
-    const double ts = omp_get_wtime();
-    const StepInfo info = solver.step(p, dt);
-    step_seconds[static_cast<std::size_t>(s - 1)] = omp_get_wtime() - ts;
-    step_iterations[static_cast<std::size_t>(s - 1)] = info.ppe_iterations;
-    step_rebuilds[static_cast<std::size_t>(s - 1)] = info.neighbours_rebuilt ? 1 : 0;
-    iterations += info.ppe_iterations;
-    max_iterations = std::max(max_iterations, info.ppe_iterations);
-    // Bytes a Jacobi-PCG iteration streams: CSR (4-byte float value + 2-byte column offset,
-    // or 4-byte column when wide, per off-diagonal entry, 4-byte row start, 8-byte diagonal)
-    // and the vector passes (x, r, z, q, d, 1/diag: 19 doubles per row).
-    const CsrMatrix& a = solver.lastMatrix();
-    solve_bytes += static_cast<double>(info.ppe_iterations + 1) *
-                   ((a.wide ? 8.0 : 6.0) * static_cast<double>(a.entries()) +
-                    (4.0 + 8.0 + 19.0 * 8.0) * static_cast<double>(a.rows));
-    if (s % sample_every == 0) {
-      const double tp = omp_get_wtime();
-      for (const auto& probe : probes) probe->sample(p);
-      probe_time += omp_get_wtime() - tp;
-    }
-    if (!info.finite) {
-      std::fprintf(stderr, "bench: the run became non-finite at step %d\n", s);
-      return 3;
-    }
+  const StepRecord r = timeSteps(config, p, solver, dt, o.steps);
+  if (!r.finite) {
+    std::fprintf(stderr, "bench: the run became non-finite at step %d\n", r.last_step);
+    return 3;
   }
-  const double wall = omp_get_wtime() - t0;
   const PhaseTimes& pt = solver.phaseTimes();
-  const double n = static_cast<double>(p.size());
-  const double throughput = n * o.steps / wall;
-  const double memory = peakMemoryBytes();  // before the triad's arrays
-  const double bandwidth = triadBandwidth();
-  const double solve_bandwidth = pt.solve > 0 ? solve_bytes / pt.solve : 0.0;
-
-  std::printf(
-      "greenmps bench %s (%s): C4 without protection, h1/l0 = %d, dt = %.3g s, %d steps, "
-      "%d threads\n",
-      kVersion, kGitCommit, o.resolution, dt, o.steps, threadCount());
-  std::printf("particles: %zu (fluid %zu)   neighbour-list entries %zu\n", p.size(),
-              p.count(Kind::fluid), solver.neighbours().entries());
-  struct Row {
-    const char* name;
-    double seconds;
-  };
-  const Row rows[] = {{"neighbour search", pt.neighbours},
-                      {"predictor (viscosity, gravity)", pt.predictor},
-                      {"pnd and free surface", pt.pnd_surface},
-                      {"PPE assembly", pt.assembly},
-                      {"PPE solve", pt.solve},
-                      {"gradient and correction", pt.correction},
-                      {"probes", probe_time}};
-  double accounted = 0.0;
-  for (const auto& r : rows) {
-    std::printf("  %-32s %8.3f s  %5.1f %%\n", r.name, r.seconds, 100.0 * r.seconds / wall);
-    accounted += r.seconds;
-  }
-  std::printf("  %-32s %8.3f s  %5.1f %%\n", "other", wall - accounted,
-              100.0 * (wall - accounted) / wall);
-  std::printf("CG iterations per step: mean %.1f, max %d; matrix columns as %s\n",
-              static_cast<double>(iterations) / o.steps, max_iterations,
-              solver.lastMatrix().wide ? "32-bit indices" : "16-bit offsets");
-  std::printf("time per step: %.3f ms\n", 1e3 * wall / o.steps);
-  std::printf("peak memory: %.0f MB, %.0f bytes per particle\n", memory / 1e6, memory / n);
-  std::printf("solve bandwidth: %.2f GB/s; triad bandwidth %.2f GB/s; roofline ratio %.2f\n",
-              solve_bandwidth / 1e9, bandwidth / 1e9, solve_bandwidth / bandwidth);
-  // Growth of the step time over the run: the median step time of each tenth of the steps
-  // (medians: a noisy machine's outliers do not move them), and the last tenth's over the
-  // first's. Over a 2 s run this says whether the step gets dearer as the flow develops.
-  constexpr int kTenths = 10;
-  const std::vector<double> tenths = windowMedians(step_seconds, kTenths);
-  std::vector<double> tenth_iterations;
-  std::vector<long> tenth_rebuilds;
-  if (!tenths.empty()) {
-    std::printf("step time by tenth of the run (median, ms, %.3g s simulated):", o.steps * dt);
-    for (double t : tenths) std::printf(" %.2f", 1e3 * t);
-    std::printf("; last/first %.2f\n", tenths.back() / tenths.front());
-    // What the step does in each tenth: CG iterations (mean) and neighbour-list rebuilds.
-    std::printf("  CG iterations (mean) and list rebuilds by tenth:");
-    for (int w = 0; w < kTenths; ++w) {
-      const auto [lo, hi] = slice(step_seconds.size(), w, kTenths);
-      long it = 0, rebuilds = 0;
-      for (std::size_t k = lo; k < hi; ++k) {
-        it += step_iterations[k];
-        rebuilds += step_rebuilds[k];
-      }
-      std::printf(" %.1f/%ld", static_cast<double>(it) / static_cast<double>(hi - lo), rebuilds);
-      tenth_iterations.push_back(static_cast<double>(it) / static_cast<double>(hi - lo));
-      tenth_rebuilds.push_back(rebuilds);
-    }
-    std::printf("\n");
-  }
-  std::printf("throughput: %.0f particle-steps/s\n", throughput);
-
-  nlohmann::json j;
-  j["version"] = kVersion;
-  j["git_commit"] = kGitCommit;
-  j["resolution"] = o.resolution;
-  j["dt"] = dt;
-  j["steps"] = o.steps;
-  j["threads"] = threadCount();
-  j["particles"] = p.size();
-  j["wall_seconds"] = wall;
-  j["seconds_per_step"] = wall / o.steps;
-  j["throughput_particle_steps_per_second"] = throughput;
-  j["cg_iterations_mean"] = static_cast<double>(iterations) / o.steps;
-  j["cg_iterations_max"] = max_iterations;
-  j["peak_memory_bytes"] = memory;
-  j["bytes_per_particle"] = memory / n;
-  j["triad_bandwidth"] = bandwidth;
-  j["solve_bandwidth"] = solve_bandwidth;
-  j["roofline_ratio"] = solve_bandwidth / bandwidth;
-  j["ppe_columns_wide"] = solver.lastMatrix().wide;
-  for (const auto& r : rows) j["phases"][r.name] = r.seconds;
-  if (!tenths.empty()) {
-    j["step_seconds_median_by_tenth"] = tenths;
-    j["step_time_growth"] = tenths.back() / tenths.front();
-    j["cg_iterations_mean_by_tenth"] = tenth_iterations;
-    j["neighbour_rebuilds_by_tenth"] = tenth_rebuilds;
-  }
+  Summary b;
+  b.resolution = o.resolution;
+  b.steps = o.steps;
+  b.threads = threadCount();
+  b.dt = dt;
+  b.particles = p.size();
+  b.fluid = p.count(Kind::fluid);
+  b.list_entries = solver.neighbours().entries();
+  b.wall = r.wall;
+  b.throughput = static_cast<double>(p.size()) * o.steps / r.wall;
+  b.memory = peakMemoryBytes();  // before the triad's arrays
+  b.bandwidth = triadBandwidth();
+  b.solve_bandwidth = pt.solve > 0 ? r.solve_bytes / pt.solve : 0.0;
+  b.mean_iterations = static_cast<double>(r.total_iterations) / o.steps;
+  b.max_iterations = r.max_iterations;
+  b.wide_columns = solver.lastMatrix().wide;
+  b.phases = {{"neighbour search", pt.neighbours},
+              {"predictor (viscosity, gravity)", pt.predictor},
+              {"pnd and free surface", pt.pnd_surface},
+              {"PPE assembly", pt.assembly},
+              {"PPE solve", pt.solve},
+              {"gradient and correction", pt.correction},
+              {"probes", r.probe_seconds}};
+  b.tenths = byTenth(r);
+  printSummary(b);
+  const nlohmann::json j = toJson(b);
   json_out << j.dump(2) << "\n";
   json_out.close();
   if (!json_out) {
