@@ -66,6 +66,7 @@ add_library(greenmps_core
   src/two_level.cpp
   src/probes.cpp
   src/output.cpp
+  src/overrides.cpp
   src/resume.cpp
   src/run.cpp
   src/folder_lock.cpp

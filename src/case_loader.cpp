@@ -12,6 +12,7 @@
 #include <optional>
 
 #include "green_water.hpp"
+#include "overrides.hpp"
 #include "toml_reader.hpp"
 
 namespace greenmps {
@@ -28,16 +29,13 @@ using toml_reader::atLeast;
 using toml_reader::formatPoint;
 using toml_reader::greaterThan;
 using toml_reader::in;
+using toml_reader::inQuotes;
 using toml_reader::Origins;
 using toml_reader::Range;
 using toml_reader::TableReader;
 
 constexpr std::uintmax_t kMaxCaseBytes = std::uintmax_t{16} << 20;
 constexpr double kGeometryTolerance = 1e-12;  // [m], for "inside the tank/domain"
-
-std::string inQuotes(std::string_view s) {
-  return "\"" + std::string(s) + "\"";
-}
 
 /// Names that become file or folder names: [A-Za-z0-9_.-]+.
 bool isFileName(std::string_view s) {
@@ -503,53 +501,6 @@ std::vector<TableReader> generatedTables(const TableReader& generated, std::stri
                      "[[" + std::string(key) + "]]", generated.origins());
   }
   return out;
-}
-
-/// The element names of [[key]] in `doc`, quoted, for a message: "\"a\", \"b\"".
-std::string elementNames(const toml::table& doc, std::string_view key) {
-  std::string names;
-  if (const auto* a = doc.get_as<toml::array>(key)) {
-    for (const toml::node& e : *a) {
-      const auto* t = e.as_table();
-      const auto name = t ? t->get_as<std::string>("name") : nullptr;
-      if (name) names += (names.empty() ? "" : ", ") + inQuotes(**name);
-    }
-  }
-  return names;
-}
-
-/// Applies an override that names an element the file does not hold to the generated
-/// elements; fails, listing the names there are, when none has that name either.
-void applyToGenerated(toml::table& generated_doc, const toml::table& root, const std::string& text,
-                      Origins& generated_origins) {
-  const std::vector<std::string> parts = toml_reader::overrideKey(text);
-  const auto* a = generated_doc.get_as<toml::array>(parts[0]);
-  if (!a || !toml_reader::elementIndex(*a, parts[1])) {
-    std::string names = elementNames(generated_doc, parts[0]);
-    const std::string file_names = elementNames(root, parts[0]);
-    names += (names.empty() || file_names.empty() ? "" : ", ") + file_names;
-    throw CaseError(
-        "--set " + text, 0,
-        "cannot set " + text.substr(0, text.find('=')) + ": there is no " + parts[0] + " named " +
-            inQuotes(parts[1]) +
-            (names.empty() ? " (the case has none)" : " (" + parts[0] + "s: " + names + ")"));
-  }
-  toml_reader::applyOverride(generated_doc, text, generated_origins);
-}
-
-/// Whether the override `text` addresses by name ("probe.wall_a0.radius") an element of
-/// [[fluid]], [[body]] or [[probe]] that `root` does not hold: it may be one that
-/// [green_water] generates, known only once the table is expanded.
-bool namesAbsentElement(const toml::table& root, const std::string& text) {
-  const std::vector<std::string> parts = toml_reader::overrideKey(text);
-  if (parts.size() < 2 || toml_reader::parseIndex(parts[1])) return false;
-  if (parts[0] != "fluid" && parts[0] != "body" && parts[0] != "probe") return false;
-  const toml::node* node = root.get(parts[0]);
-  if (!node) return true;
-  const auto* a = node->as_array();
-  // Something else than an array of tables: the file's own error comes first.
-  if (!a || (!a->empty() && !a->is_array_of_tables())) return false;
-  return !toml_reader::elementIndex(*a, parts[1]);
 }
 
 CaseConfig buildCase(const toml::table& root, const Origins& origins,

@@ -15,10 +15,6 @@ namespace greenmps::toml_reader {
 
 namespace {
 
-std::string inQuotes(std::string_view s) {
-  return "\"" + std::string(s) + "\"";
-}
-
 std::string quotedList(const std::vector<std::string_view>& names) {
   std::string out;
   for (std::size_t i = 0; i < names.size(); ++i) out += (i ? ", " : "") + inQuotes(names[i]);
@@ -37,32 +33,16 @@ void checkRange(double v, const Range& range, const toml::node& node, const std:
   }
 }
 
+}  // namespace
+
+std::string inQuotes(std::string_view s) {
+  return "\"" + std::string(s) + "\"";
+}
+
 std::string trim(std::string_view s) {
   const auto b = s.find_first_not_of(" \t");
   if (b == std::string_view::npos) return {};
   return std::string(s.substr(b, s.find_last_not_of(" \t") - b + 1));
-}
-
-}  // namespace
-
-std::optional<std::size_t> parseIndex(std::string_view s) {
-  if (s.empty() || s.size() > 9 ||
-      !std::all_of(s.begin(), s.end(), [](char ch) { return ch >= '0' && ch <= '9'; })) {
-    return std::nullopt;
-  }
-  return static_cast<std::size_t>(std::stoul(std::string(s)));
-}
-
-std::optional<std::size_t> elementIndex(const toml::array& a, std::string_view part) {
-  if (const auto index = parseIndex(part)) {
-    if (*index < a.size()) return index;
-    return std::nullopt;
-  }
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    const auto* t = a.get(i)->as_table();
-    if (t && t->get_as<std::string>("name") && **t->get_as<std::string>("name") == part) return i;
-  }
-  return std::nullopt;
 }
 
 // ---- Origins ------------------------------------------------------------------------------
@@ -496,107 +476,6 @@ void TableReader::fail(std::string_view key, const std::string& message) const {
 
 void TableReader::failHere(const std::string& message) const {
   origins_->fail(table_, message);
-}
-
-// ---- overrides ----------------------------------------------------------------------------
-
-namespace {
-
-/// Said of an override that looks like part of a value the shell cut up.
-constexpr const char* kShellHint =
-    ": the shell may have split the override at a space or expanded its braces; quote it "
-    "whole, e.g. --set 'fluid.0.box = { min = [0, 0], max = [0.3, 0.6] }'";
-
-}  // namespace
-
-std::vector<std::string> overrideKey(const std::string& text) {
-  auto fail = [&](const std::string& message) { throw CaseError("--set " + text, 0, message); };
-  const auto eq = text.find('=');
-  if (eq == std::string::npos) {
-    fail("an override must be KEY=VALUE, e.g. time.end=0.5" +
-         std::string(text.find_first_of("[]{},") != std::string::npos ? kShellHint : ""));
-  }
-  const std::string key = trim(std::string_view(text).substr(0, eq));
-  std::vector<std::string> parts;
-  for (std::size_t start = 0;;) {
-    const auto dot = key.find('.', start);
-    parts.push_back(key.substr(start, dot - start));
-    if (parts.back().empty()) fail("bad key " + inQuotes(key) + " in override");
-    if (dot == std::string::npos) break;
-    start = dot + 1;
-  }
-  return parts;
-}
-
-void applyOverride(toml::table& root, const std::string& text, Origins& origins) {
-  const std::string where = "--set " + text;
-  auto fail = [&](const std::string& message) { throw CaseError(where, 0, message); };
-  const std::vector<std::string> parts = overrideKey(text);
-  const std::string key = trim(std::string_view(text).substr(0, text.find('=')));
-  const std::string value_text = trim(std::string_view(text).substr(text.find('=') + 1));
-
-  toml::table parsed;
-  try {
-    parsed = toml::parse("v = " + value_text, std::string_view("--set"));
-  } catch (const toml::parse_error&) {
-    parsed = toml::table{};
-  }
-  if (parsed.size() != 1 || !parsed.contains("v")) {
-    // A bare word is a string (sum); text with brackets that is not TOML is most likely a
-    // value the shell split at a space or whose braces it expanded.
-    if (value_text.find_first_of("[]{}") != std::string::npos) {
-      fail("the value " + inQuotes(value_text) + " is not TOML" + kShellHint);
-    }
-    parsed = toml::table{{"v", value_text}};
-  }
-  toml::node& value = *parsed.get("v");
-
-  toml::node* current = &root;
-  std::string path;
-  for (std::size_t i = 0; i < parts.size(); ++i) {
-    const std::string& part = parts[i];
-    const bool last = i + 1 == parts.size();
-    const std::string parent_path = path.empty() ? "the case" : path;
-    path += (path.empty() ? "" : ".") + part;
-    toml::node* next = nullptr;
-    if (auto* t = current->as_table()) {
-      if (last) {
-        value.visit([&](auto&& v) { t->insert_or_assign(part, std::forward<decltype(v)>(v)); });
-      } else if (!t->contains(part)) {
-        if (parseIndex(parts[i + 1]))
-          fail("cannot set " + key + ": " + path + " is not in the case");
-        t->insert(part, toml::table{});
-        // A table the override brings into being is its doing: report what it lacks there.
-        origins.markOverride(*t->get(part), text);
-      }
-      next = t->get(part);
-    } else if (auto* a = current->as_array()) {
-      const auto index = elementIndex(*a, part);
-      if (!index && parseIndex(part)) {
-        fail("cannot set " + key + ": " + parent_path + " has " + std::to_string(a->size()) +
-             " element(s), no index " + part);
-      }
-      if (!index && !a->is_array_of_tables()) {
-        fail("cannot set " + key + ": " + parent_path + " is an array, use an index");
-      }
-      if (!index) {
-        fail("cannot set " + key + ": " + parent_path + " has no element named " + inQuotes(part) +
-             ": address an element by its name or by its index from 0");
-      }
-      if (last) {
-        value.visit([&](auto&& v) {
-          a->replace(a->cbegin() + static_cast<long>(*index), std::forward<decltype(v)>(v));
-        });
-      }
-      next = a->get(*index);
-    } else {
-      const std::string type = typeName(*current);
-      fail("cannot set " + key + ": " + parent_path + (type[0] == 'i' ? " is an " : " is a ") +
-           type + ", not a table");
-    }
-    current = next;
-  }
-  origins.markOverride(*current, text);
 }
 
 }  // namespace greenmps::toml_reader

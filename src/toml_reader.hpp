@@ -65,6 +65,10 @@ std::string formatNumber(double v);
 std::string formatPoint(const Point2& p);  // "[x, y]"
 /// "string", "integer", "float", "boolean", "table", "array", "date", "time", "date-time".
 std::string typeName(const toml::node& node);
+/// `s` between double quotes, for messages.
+std::string inQuotes(std::string_view s);
+/// `s` without its leading and trailing spaces and tabs.
+std::string trim(std::string_view s);
 /// Optimal-string-alignment edit distance (insertions, deletions, substitutions, swaps).
 int editDistance(std::string_view a, std::string_view b);
 
@@ -74,23 +78,6 @@ toml::table parseDocument(std::string_view text, const std::string& source_name)
 /// Conversions of single nodes; `path` names the node in messages ("physics.gravity").
 double toNumber(const toml::node& node, const std::string& path, const Origins& origins);
 Point2 toPoint(const toml::node& node, const std::string& path, const Origins& origins);
-
-/// An array index of an override key: digits only ("3"); nullopt for anything else.
-std::optional<std::size_t> parseIndex(std::string_view s);
-
-/// The parts of the key of the override "dotted.key=VALUE" ({"dotted", "key"}). Throws
-/// CaseError with FILE "--set TEXT" and line 0 when there is no '=' or a part is empty.
-std::vector<std::string> overrideKey(const std::string& text);
-
-/// The element of the array `a` that the key part `part` addresses: an index from 0, or the
-/// table element whose `name` is `part`; nullopt when there is none.
-std::optional<std::size_t> elementIndex(const toml::array& a, std::string_view part);
-
-/// Applies the override "dotted.key=VALUE" to `root` and marks what it wrote in `origins`.
-/// VALUE is TOML (text that does not parse is taken as a string); array elements are addressed
-/// by index ("probe.0.radius") or by name ("probe.wall_right.region"); missing tables are
-/// created. Throws CaseError with FILE "--set TEXT" and line 0.
-void applyOverride(toml::table& root, const std::string& text, Origins& origins);
 
 /// Reads one table of the schema. The table may be absent (null): optional keys then give
 /// their defaults and required keys fail at line 1 of the document.
