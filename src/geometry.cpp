@@ -124,72 +124,92 @@ bool shapeContains(const Shape& s, double x, double y, double l0, int layers) {
   return in_envelope && !in_interior;
 }
 
-Particles<2> buildParticles(const CaseConfig& config) {
-  const double l0 = config.particles.spacing;
-  const int layers = config.particles.wall_layers;
-  const double pad = layers * l0;
+namespace {
 
+/// The square lattice of spacing l0 over every fluid and body: node (i, j) at
+/// ((i + i0 + ½) l0, (j + j0 + ½) l0), nodes stored row by row.
+struct Lattice {
+  double l0 = 0.0;
+  long i0 = 0, j0 = 0, nx = 0, ny = 0;
+  std::size_t node(long i, long j) const { return static_cast<std::size_t>(j * nx + i); }
+  std::size_t nodes() const { return static_cast<std::size_t>(nx * ny); }
+  double x(long i) const { return (static_cast<double>(i + i0) + 0.5) * l0; }
+  double y(long j) const { return (static_cast<double>(j + j0) + 0.5) * l0; }
+  bool inside(long i, long j) const { return i >= 0 && j >= 0 && i < nx && j < ny; }
+};
+
+Lattice latticeOver(const CaseConfig& config) {
+  Lattice lat;
+  lat.l0 = config.particles.spacing;
+  const double pad = config.particles.wall_layers * lat.l0;
   Box box;
   for (const auto& f : config.fluids) addShapeBounds(f.shape, pad, box);
   for (const auto& b : config.bodies)
     for (const auto& s : b.shapes) addShapeBounds(s, pad, box);
-
   // Exactly the nodes whose centres lie inside the bounds: a padding node outside a tank
   // would be non-solid and turn the tank's outer face into a wetted wall.
   constexpr double kSnap = 1e-9;
-  const long i0 = static_cast<long>(std::floor(box.x0 / l0 + kSnap));
-  const long j0 = static_cast<long>(std::floor(box.y0 / l0 + kSnap));
-  const long i1 = static_cast<long>(std::ceil(box.x1 / l0 - kSnap));
-  const long j1 = static_cast<long>(std::ceil(box.y1 / l0 - kSnap));
-  const long nx = i1 - i0;
-  const long ny = j1 - j0;
-  if (nx <= 0 || ny <= 0 || static_cast<double>(nx) * static_cast<double>(ny) > 2.0e9)
-    throw GeometryError("the lattice for spacing " + std::to_string(l0) + " m has " +
-                        std::to_string(nx) + " x " + std::to_string(ny) +
+  lat.i0 = static_cast<long>(std::floor(box.x0 / lat.l0 + kSnap));
+  lat.j0 = static_cast<long>(std::floor(box.y0 / lat.l0 + kSnap));
+  lat.nx = static_cast<long>(std::ceil(box.x1 / lat.l0 - kSnap)) - lat.i0;
+  lat.ny = static_cast<long>(std::ceil(box.y1 / lat.l0 - kSnap)) - lat.j0;
+  if (lat.nx <= 0 || lat.ny <= 0 ||
+      static_cast<double>(lat.nx) * static_cast<double>(lat.ny) > 2.0e9)
+    throw GeometryError("the lattice for spacing " + std::to_string(lat.l0) + " m has " +
+                        std::to_string(lat.nx) + " x " + std::to_string(lat.ny) +
                         " nodes: choose a larger particles.spacing");
+  return lat;
+}
 
-  auto node = [&](long i, long j) { return static_cast<std::size_t>(j * nx + i); };
-  auto nodeX = [&](long i) { return (static_cast<double>(i + i0) + 0.5) * l0; };
-  auto nodeY = [&](long j) { return (static_cast<double>(j + j0) + 0.5) * l0; };
-
-  // body index of each solid node (first body that contains it), −1 elsewhere.
-  std::vector<std::int32_t> solid(static_cast<std::size_t>(nx * ny), -1);
-  for (long j = 0; j < ny; ++j)
-    for (long i = 0; i < nx; ++i)
-      for (std::size_t b = 0; b < config.bodies.size() && solid[node(i, j)] < 0; ++b)
+/// Body index of each solid node (the first body that contains it), −1 elsewhere.
+std::vector<std::int32_t> solidNodes(const CaseConfig& config, const Lattice& lat) {
+  const int layers = config.particles.wall_layers;
+  std::vector<std::int32_t> solid(lat.nodes(), -1);
+  for (long j = 0; j < lat.ny; ++j)
+    for (long i = 0; i < lat.nx; ++i)
+      for (std::size_t b = 0; b < config.bodies.size() && solid[lat.node(i, j)] < 0; ++b)
         for (const auto& s : config.bodies[b].shapes)
-          if (shapeContains(s, nodeX(i), nodeY(j), l0, layers)) {
-            solid[node(i, j)] = static_cast<std::int32_t>(b);
+          if (shapeContains(s, lat.x(i), lat.y(j), lat.l0, layers)) {
+            solid[lat.node(i, j)] = static_cast<std::int32_t>(b);
             break;
           }
+  return solid;
+}
 
-  // Outside a tank's walls (and below its top) lies the void: never wetted, so it seeds no
-  // wall layer even when another shape widens the lattice beyond the tank.
-  std::vector<std::uint8_t> void_node(static_cast<std::size_t>(nx * ny), 0);
-  for (long j = 0; j < ny; ++j)
-    for (long i = 0; i < nx; ++i)
-      if (solid[node(i, j)] < 0)
+/// Outside a tank's walls (and below its top) lies the void: never wetted, so it seeds no
+/// wall layer even when another shape widens the lattice beyond the tank.
+std::vector<std::uint8_t> voidNodes(const CaseConfig& config, const Lattice& lat,
+                                    const std::vector<std::int32_t>& solid) {
+  const double pad = config.particles.wall_layers * lat.l0;
+  std::vector<std::uint8_t> void_node(lat.nodes(), 0);
+  for (long j = 0; j < lat.ny; ++j)
+    for (long i = 0; i < lat.nx; ++i)
+      if (solid[lat.node(i, j)] < 0)
         for (const auto& b : config.bodies)
           for (const auto& s : b.shapes)
-            if (s.kind == "tank" && nodeY(j) < s.max[1] &&
-                !(nodeX(i) > s.min[0] - pad && nodeX(i) < s.max[0] + pad &&
-                  nodeY(j) > s.min[1] - pad))
-              void_node[node(i, j)] = 1;
+            if (s.kind == "tank" && lat.y(j) < s.max[1] &&
+                !(lat.x(i) > s.min[0] - pad && lat.x(i) < s.max[0] + pad &&
+                  lat.y(j) > s.min[1] - pad))
+              void_node[lat.node(i, j)] = 1;
+  return void_node;
+}
 
-  // Layer of each solid node: Chebyshev distance to the nearest wettable non-solid node,
-  // found by dilation. Nodes beyond the lattice edge and void nodes seed nothing.
-  std::vector<int> layer(static_cast<std::size_t>(nx * ny), 0);
+/// Layer of each solid node: Chebyshev distance to the nearest wettable non-solid node,
+/// found by dilation, up to `layers` (0 deeper). Nodes beyond the lattice edge and void nodes
+/// seed nothing.
+std::vector<int> wallLayers(const Lattice& lat, const std::vector<std::int32_t>& solid,
+                            const std::vector<std::uint8_t>& void_node, int layers) {
+  std::vector<int> layer(lat.nodes(), 0);
   for (int k = 1; k <= layers; ++k) {
-    for (long j = 0; j < ny; ++j)
-      for (long i = 0; i < nx; ++i) {
-        const std::size_t c = node(i, j);
+    for (long j = 0; j < lat.ny; ++j)
+      for (long i = 0; i < lat.nx; ++i) {
+        const std::size_t c = lat.node(i, j);
         if (solid[c] < 0 || layer[c] != 0) continue;
         bool touches = false;
         for (long dj = -1; dj <= 1 && !touches; ++dj)
           for (long di = -1; di <= 1 && !touches; ++di) {
-            const long a = i + di, bj = j + dj;
-            if (a < 0 || bj < 0 || a >= nx || bj >= ny) continue;
-            const std::size_t q = node(a, bj);
+            if (!lat.inside(i + di, j + dj)) continue;
+            const std::size_t q = lat.node(i + di, j + dj);
             touches = (k == 1) ? (solid[q] < 0 && !void_node[q]) : layer[q] == k - 1;
           }
         if (touches) layer[c] = -k;  // mark; committed after the sweep
@@ -197,34 +217,50 @@ Particles<2> buildParticles(const CaseConfig& config) {
     for (auto& v : layer)
       if (v == -k) v = k;
   }
+  return layer;
+}
+
+/// The area vector of a first-layer node: l0 times the outward normal of each of its four
+/// faces that borders a wettable node.
+Vec<2> faceArea(const Lattice& lat, long i, long j, const std::vector<std::int32_t>& solid,
+                const std::vector<std::uint8_t>& void_node) {
+  Vec<2> area = Vec<2>::Zero();
+  const long di[4] = {1, -1, 0, 0};
+  const long dj[4] = {0, 0, 1, -1};
+  for (int f = 0; f < 4; ++f) {
+    if (!lat.inside(i + di[f], j + dj[f])) continue;
+    const std::size_t q = lat.node(i + di[f], j + dj[f]);
+    if (solid[q] < 0 && !void_node[q])
+      area += lat.l0 * Vec<2>(static_cast<double>(di[f]), static_cast<double>(dj[f]));
+  }
+  return area;
+}
+
+}  // namespace
+
+Particles<2> buildParticles(const CaseConfig& config) {
+  const int layers = config.particles.wall_layers;
+  const Lattice lat = latticeOver(config);
+  const std::vector<std::int32_t> solid = solidNodes(config, lat);
+  const std::vector<std::uint8_t> void_node = voidNodes(config, lat, solid);
+  const std::vector<int> layer = wallLayers(lat, solid, void_node, layers);
 
   Particles<2> p;
   std::vector<std::size_t> fluid_count(config.fluids.size(), 0);
-  for (long j = 0; j < ny; ++j)
-    for (long i = 0; i < nx; ++i) {
-      const std::size_t c = node(i, j);
-      const Vec<2> x(nodeX(i), nodeY(j));
+  for (long j = 0; j < lat.ny; ++j)
+    for (long i = 0; i < lat.nx; ++i) {
+      const std::size_t c = lat.node(i, j);
+      const Vec<2> x(lat.x(i), lat.y(j));
       if (void_node[c]) continue;
       if (solid[c] >= 0) {
-        if (layer[c] == 0) continue;  // deeper than the wall layers: hollow
-        if (layer[c] == 1) {
-          Vec<2> area = Vec<2>::Zero();
-          const long di[4] = {1, -1, 0, 0};
-          const long dj[4] = {0, 0, 1, -1};
-          for (int f = 0; f < 4; ++f) {
-            const long a = i + di[f], bj = j + dj[f];
-            if (a < 0 || bj < 0 || a >= nx || bj >= ny) continue;
-            if (solid[node(a, bj)] < 0 && !void_node[node(a, bj)])
-              area += l0 * Vec<2>(static_cast<double>(di[f]), static_cast<double>(dj[f]));
-          }
-          p.add(x, Kind::wall, solid[c], Vec<2>::Zero(), area);
-        } else {
+        if (layer[c] == 1)
+          p.add(x, Kind::wall, solid[c], Vec<2>::Zero(), faceArea(lat, i, j, solid, void_node));
+        else if (layer[c] > 1)
           p.add(x, Kind::dummy, solid[c]);
-        }
-        continue;
+        continue;  // layer 0: deeper than the wall layers, hollow
       }
       for (std::size_t f = 0; f < config.fluids.size(); ++f) {
-        if (shapeContains(config.fluids[f].shape, x[0], x[1], l0, layers)) {
+        if (shapeContains(config.fluids[f].shape, x[0], x[1], lat.l0, layers)) {
           const auto& v = config.fluids[f].velocity;
           p.add(x, Kind::fluid, -1, Vec<2>(v[0], v[1]));
           ++fluid_count[f];
@@ -233,12 +269,12 @@ Particles<2> buildParticles(const CaseConfig& config) {
       }
     }
   if (config.particles.jitter > 0.0)
-    jitterFluid(p, config.particles.jitter * l0, config.particles.jitter_seed);
+    jitterFluid(p, config.particles.jitter * lat.l0, config.particles.jitter_seed);
   for (std::size_t f = 0; f < config.fluids.size(); ++f)
     if (fluid_count[f] == 0)
       throw GeometryError(config.source_file + ":" + std::to_string(config.fluids[f].line) +
                           ": fluid \"" + config.fluids[f].name +
-                          "\" holds no particle at spacing " + std::to_string(l0) +
+                          "\" holds no particle at spacing " + std::to_string(lat.l0) +
                           " m (it is thinner than l0 or covered by a body)");
   return p;
 }
