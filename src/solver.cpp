@@ -165,27 +165,7 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
   // 6. Solve (warm start from the last two pressures); P = 0 on the free surface.
   {
     PhaseTimer t(times_.solve);
-    x_.resize(info.unknowns);
-    parallelFor(info.unknowns, [&](std::size_t k) {
-      // A zero is a Dirichlet surface value (or a fresh particle): no trend to follow there.
-      const auto i = static_cast<std::size_t>(particle_of_[k]);
-      const double now = p.pressure[i];
-      const double before = p.pressure_previous[i];
-      x_[k] = extrapolate_guess_ && now != 0.0 && before != 0.0 ? 2.0 * now - before : now;
-    });
-    const CgResult cg =
-        solveCg(matrix_, rhs_, x_, method_.ppe_tolerance, method_.ppe_max_iterations,
-                method_.ppe_preconditioner, cg_,
-                method_.ppe_preconditioner == "two-level" ? &two_level_.coarse() : nullptr);
-    info.ppe_iterations = cg.iterations;
-    info.ppe_residual = cg.residual;
-    info.ppe_converged = cg.converged;
-    parallelFor(n, [&](std::size_t i) {
-      const double value = unknown_of_[i] >= 0 ? x_[unknown_of_[i]] : 0.0;
-      p.pressure_previous[i] = static_cast<float>(p.pressure[i]);
-      p.pressure[i] = clip_negative_pressure_ ? std::max(value, 0.0) : value;
-    });
-    setDummyPressure(p);
+    solvePressure(p, info);
   }
   // 7. Pressure gradient and 8. correction of u and r.
   {
@@ -205,10 +185,44 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     shift(p, dt);
   }
 
+  measure(p, info);
+  time_ += dt;
+  return info;
+}
+
+template <int Dim>
+void MpsSolver<Dim>::solvePressure(Particles<Dim>& p, StepInfo& info) {
+  const std::size_t n = p.size();
+  x_.resize(info.unknowns);
+  parallelFor(info.unknowns, [&](std::size_t k) {
+    // A zero is a Dirichlet surface value (or a fresh particle): no trend to follow there.
+    const auto i = static_cast<std::size_t>(particle_of_[k]);
+    const double now = p.pressure[i];
+    const double before = p.pressure_previous[i];
+    x_[k] = extrapolate_guess_ && now != 0.0 && before != 0.0 ? 2.0 * now - before : now;
+  });
+  const CgResult cg =
+      solveCg(matrix_, rhs_, x_, method_.ppe_tolerance, method_.ppe_max_iterations,
+              method_.ppe_preconditioner, cg_,
+              method_.ppe_preconditioner == "two-level" ? &two_level_.coarse() : nullptr);
+  info.ppe_iterations = cg.iterations;
+  info.ppe_residual = cg.residual;
+  info.ppe_converged = cg.converged;
+  parallelFor(n, [&](std::size_t i) {
+    const double value = unknown_of_[i] >= 0 ? x_[unknown_of_[i]] : 0.0;
+    p.pressure_previous[i] = static_cast<float>(p.pressure[i]);
+    p.pressure[i] = clip_negative_pressure_ ? std::max(value, 0.0) : value;
+  });
+  setDummyPressure(p);
+}
+
+template <int Dim>
+void MpsSolver<Dim>::measure(const Particles<Dim>& p, StepInfo& info) const {
+  const std::size_t n = p.size();
   info.max_speed = std::sqrt(parallelMax(n, 0.0, [&](std::size_t i) {
     return p.kind[i] == Kind::fluid ? p.velocity[i].squaredNorm() : 0.0;
   }));
-  info.courant = info.max_speed * dt / l0_;
+  info.courant = info.max_speed * info.dt / l0_;
   const double bad = parallelMax(n, 0.0, [&](std::size_t i) {
     if (p.kind[i] != Kind::fluid) return 0.0;
     return (p.position[i].allFinite() && p.velocity[i].allFinite() && std::isfinite(p.pressure[i]))
@@ -216,8 +230,6 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
                : 1.0;
   });
   info.finite = bad == 0.0 && std::isfinite(info.max_speed);
-  time_ += dt;
-  return info;
 }
 
 template <int Dim>

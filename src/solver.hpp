@@ -77,6 +77,11 @@ class MpsSolver {
  private:
   void predict(Particles<Dim>& p, double dt);
   void buildRhs(const Particles<Dim>& p);
+  /// Step 6: the PPE solved by PCG from the extrapolated guess; pressures written back (P = 0
+  /// off the unknowns, clipped when asked), the previous ones kept, the dummies' set.
+  void solvePressure(Particles<Dim>& p, StepInfo& info);
+  /// The step's largest fluid speed, Courant number and whether every fluid value is finite.
+  void measure(const Particles<Dim>& p, StepInfo& info) const;
   void pressureGradient(const Particles<Dim>& p);
   void correct(Particles<Dim>& p, double dt);
   void collide(Particles<Dim>& p, double dt);
