@@ -208,9 +208,9 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
   return 0;
 }
 
-/// A first argument that is neither an option nor a command: the error, naming the nearest
-/// command (CLI11 would say "A subcommand is required", as if none had been given); false
-/// when there is none.
+/// Refuses a first argument that is neither an option nor a command: prints the error, naming
+/// the nearest command when one is within two edits (CLI11 would say "A subcommand is
+/// required", as if none had been given), and returns true; false for an option or a command.
 bool refusedUnknownCommand(CLI::App& app, const char* first) {
   const std::vector<CLI::App*> commands = app.get_subcommands({});
   if (first[0] != '-' && std::none_of(commands.begin(), commands.end(),

@@ -2,6 +2,7 @@
 #include "overrides.hpp"
 
 #include <algorithm>
+#include <utility>
 
 #include "case_loader.hpp"
 
