@@ -291,86 +291,82 @@ std::int32_t* rowBuffer(std::size_t size) {
 
 }  // namespace
 
+// Visits every candidate j of particle i in a fixed order and calls f(j, |r_ij| < h) for each
+// (the callers add the flag instead of branching on it: about half the candidates are in, a
+// branch the processor cannot predict), and cell_done() after each cell. The candidates are
+// the cells, within kCellsPerCutoff lines of i's, that the disc of radius h around i reaches:
+// a line of cells (fixed y, z) whose nearest edge is g away from x_i needs only the x-extent
+// ±sqrt(h² − g²). With cells of h/2 that is ~45 % fewer distance checks than the 3^Dim cells of
+// side h. The bounds are widened by a margin far above rounding, so no pair closer than h is
+// ever left out.
+template <int Dim>
+template <class Visit, class CellDone>
+void NeighborList<Dim>::visitCandidates(std::size_t i, Visit&& f, CellDone&& cell_done) const {
+  const auto& x = built_at_;
+  const auto& dims = dims_;
+  const double h = cutoff_ + skin_;
+  const double h2 = h * h;
+  const double margin = 1e-7 * h;
+  const Vec<Dim>& xi = x[i];
+  if (!xi.allFinite()) return;  // no distance to it is < h
+  std::array<long, 3> ci{0, 0, 0};
+  for (int d = 0; d < Dim; ++d) ci[d] = cellCoord(xi, d);
+  std::array<long, 3> lo_c{0, 0, 0};
+  std::array<long, 3> hi_c{0, 0, 0};
+  for (int d = 1; d < Dim; ++d) {
+    lo_c[d] = std::max(ci[d] - kCellsPerCutoff, 0L);
+    hi_c[d] = std::min(ci[d] + kCellsPerCutoff, dims[d] - 1);
+  }
+  // Distance from x_i to the nearest face of the cells of coordinate c along d (0 in i's own
+  // line), less the margin.
+  auto gap = [&](int d, long c) {
+    double g = 0.0;
+    if (c > ci[d]) g = lo_[d] + static_cast<double>(c) * hc_ - xi[d];
+    if (c < ci[d]) g = xi[d] - (lo_[d] + static_cast<double>(c + 1) * hc_);
+    return std::max(g - margin, 0.0);
+  };
+  for (long cz = lo_c[2]; cz <= hi_c[2]; ++cz) {
+    const double gz = Dim == 3 ? gap(2, cz) : 0.0;
+    for (long cy = lo_c[1]; cy <= hi_c[1]; ++cy) {
+      const double gy = gap(1, cy);
+      const double g2 = gy * gy + gz * gz;
+      if (g2 >= h2) continue;
+      const double w = std::sqrt(h2 - g2) + margin;
+      Vec<Dim> edge = xi;
+      edge[0] = xi[0] - w;
+      const long cx_lo = cellCoord(edge, 0);
+      edge[0] = xi[0] + w;
+      const long cx_hi = cellCoord(edge, 0);
+      const std::size_t line = static_cast<std::size_t>((cz * dims[1] + cy) * dims[0]);
+      if (contiguous_) {
+        // The cells cx_lo..cx_hi of this line hold one contiguous index range, and the
+        // ranges of successive lines increase: the row comes out sorted.
+        const std::uint32_t k_end = cell_start_[line + static_cast<std::size_t>(cx_hi) + 1];
+        for (std::uint32_t k = cell_start_[line + static_cast<std::size_t>(cx_lo)]; k < k_end;
+             ++k) {
+          f(static_cast<std::int32_t>(k), k != i && (x[k] - xi).squaredNorm() < h2);
+        }
+        continue;
+      }
+      for (long cx = cx_lo; cx <= cx_hi; ++cx) {
+        const std::size_t c = line + static_cast<std::size_t>(cx);
+        for (std::uint32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
+          const std::int32_t j = cell_items_[k];
+          f(j, static_cast<std::size_t>(j) != i && (x[j] - xi).squaredNorm() < h2);
+        }
+        cell_done();
+      }
+    }
+  }
+}
+
 template <int Dim>
 void NeighborList<Dim>::fillRows(const Particles<Dim>& particles) {
   const std::size_t n = particles.size();
-  const double h = cutoff_ + skin_;
-  const double h2 = h * h;
   ++builds_;
   ordered_grid_ = false;
-  const auto& x = built_at_;
-  const auto& dims = dims_;
-
-  // Visits every candidate j of particle i in a fixed order and calls f(j, |r_ij| < h) for
-  // each (the callers add the flag instead of branching on it: about half the candidates
-  // are in, a branch the processor cannot predict), and cell_done() after each cell. The candidates
-  // are the cells, within kCellsPerCutoff lines of i's, that the disc of radius h around i reaches:
-  // a line of cells (fixed y, z) whose nearest edge is g away from x_i needs only the x-extent
-  // ±sqrt(h² − g²). With cells of h/2 that is ~45 % fewer distance checks than the 3^Dim cells of
-  // side h. The bounds are widened by a margin far above rounding, so no pair closer than h is ever
-  // left out.
-  const double margin = 1e-7 * h;
-  auto visit = [&](std::size_t i, auto&& f, auto&& cell_done) {
-    const Vec<Dim>& xi = x[i];
-    if (!xi.allFinite()) return;  // no distance to it is < h
-    std::array<long, 3> ci{0, 0, 0};
-    for (int d = 0; d < Dim; ++d) ci[d] = cellCoord(xi, d);
-    std::array<long, 3> lo_c{0, 0, 0};
-    std::array<long, 3> hi_c{0, 0, 0};
-    for (int d = 1; d < Dim; ++d) {
-      lo_c[d] = std::max(ci[d] - kCellsPerCutoff, 0L);
-      hi_c[d] = std::min(ci[d] + kCellsPerCutoff, dims[d] - 1);
-    }
-    // Distance from x_i to the nearest face of the cells of coordinate c along d (0 in i's
-    // own line), less the margin.
-    auto gap = [&](int d, long c) {
-      double g = 0.0;
-      if (c > ci[d]) g = lo_[d] + static_cast<double>(c) * hc_ - xi[d];
-      if (c < ci[d]) g = xi[d] - (lo_[d] + static_cast<double>(c + 1) * hc_);
-      return std::max(g - margin, 0.0);
-    };
-    for (long cz = lo_c[2]; cz <= hi_c[2]; ++cz) {
-      const double gz = Dim == 3 ? gap(2, cz) : 0.0;
-      for (long cy = lo_c[1]; cy <= hi_c[1]; ++cy) {
-        const double gy = gap(1, cy);
-        const double g2 = gy * gy + gz * gz;
-        if (g2 >= h2) continue;
-        const double w = std::sqrt(h2 - g2) + margin;
-        Vec<Dim> edge = xi;
-        edge[0] = xi[0] - w;
-        const long cx_lo = cellCoord(edge, 0);
-        edge[0] = xi[0] + w;
-        const long cx_hi = cellCoord(edge, 0);
-        const std::size_t line = static_cast<std::size_t>((cz * dims[1] + cy) * dims[0]);
-        if (contiguous_) {
-          // The cells cx_lo..cx_hi of this line hold one contiguous index range, and the
-          // ranges of successive lines increase: the row comes out sorted.
-          const std::uint32_t k_end = cell_start_[line + static_cast<std::size_t>(cx_hi) + 1];
-          for (std::uint32_t k = cell_start_[line + static_cast<std::size_t>(cx_lo)]; k < k_end;
-               ++k) {
-            f(static_cast<std::int32_t>(k), k != i && (x[k] - xi).squaredNorm() < h2);
-          }
-          continue;
-        }
-        for (long cx = cx_lo; cx <= cx_hi; ++cx) {
-          const std::size_t c = line + static_cast<std::size_t>(cx);
-          for (std::uint32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
-            const std::int32_t j = cell_items_[k];
-            f(j, static_cast<std::size_t>(j) != i && (x[j] - xi).squaredNorm() < h2);
-          }
-          cell_done();
-        }
-      }
-    }
-  };
   auto nothing = [] {};
-
   const bool has_inner = inner_cutoff_ > 0.0;
-  const double h_inner = inner_cutoff_ + skin_;
-  const double h_inner2 = h_inner * h_inner;
-  auto inner = [&](std::size_t i, std::int32_t j) {
-    return (x[j] - x[i]).squaredNorm() < h_inner2;
-  };
   if (has_inner) inner_start_.assign(n + 1, 0);
 
   // Two passes (count, fill) keep the lists compact and the order deterministic.
@@ -378,7 +374,7 @@ void NeighborList<Dim>::fillRows(const Particles<Dim>& particles) {
   parallelFor(n, [&](std::size_t i) {
     if (particles.kind[i] == Kind::dummy) return;
     std::uint32_t count = 0;
-    visit(
+    visitCandidates(
         i, [&](std::int32_t, bool in) { count += in ? 1u : 0u; }, nothing);
     start_[i + 1] = count;
   });
@@ -397,7 +393,7 @@ void NeighborList<Dim>::fillRows(const Particles<Dim>& particles) {
     std::uint32_t m = 0;
     std::array<std::uint32_t, kMaxRuns> ends{};  // ends of the runs, relative to row
     int runs = 0;
-    visit(
+    visitCandidates(
         i,
         [&](std::int32_t j, bool in) {
           row[m] = j;
@@ -408,29 +404,43 @@ void NeighborList<Dim>::fillRows(const Particles<Dim>& particles) {
         });
     mergeRuns(row, ends.data(), runs);
     std::copy(row, row + size, index_.data() + start_[i]);
-    if (has_inner) {  // the inner row's length, from the row while it is in cache
-      std::uint32_t count = 0;
-      for (std::uint32_t k = 0; k < size; ++k) count += inner(i, row[k]) ? 1u : 0u;
-      inner_start_[i + 1] = count;
-    }
+    if (has_inner) inner_start_[i + 1] = innerCount(i, row, size);  // while the row is in cache
   });
-  if (has_inner) {
-    // The inner rows: the full rows filtered by |r| < inner cutoff + skin (build positions),
-    // so in the same increasing order; written without a branch, as above.
-    for (std::size_t i = 0; i < n; ++i) inner_start_[i + 1] += inner_start_[i];
-    resizeForOverwrite(inner_index_, inner_start_[n]);
-    parallelFor(n, [&](std::size_t i) {
-      const std::uint32_t size = inner_start_[i + 1] - inner_start_[i];
-      if (size == 0) return;
-      std::int32_t* const row = rowBuffer(size);
-      std::uint32_t m = 0;
-      for (const auto* j = begin(i); j != end(i); ++j) {
-        row[m] = *j;
-        m += inner(i, *j) ? 1u : 0u;
-      }
-      std::copy(row, row + size, inner_index_.data() + inner_start_[i]);
-    });
-  }
+  if (has_inner) fillInnerRows(n);
+}
+
+template <int Dim>
+std::uint32_t NeighborList<Dim>::innerCount(std::size_t i, const std::int32_t* row,
+                                            std::uint32_t size) const {
+  const double h_inner = inner_cutoff_ + skin_;
+  const double h_inner2 = h_inner * h_inner;
+  std::uint32_t count = 0;
+  for (std::uint32_t k = 0; k < size; ++k)
+    count += (built_at_[row[k]] - built_at_[i]).squaredNorm() < h_inner2 ? 1u : 0u;
+  return count;
+}
+
+// The inner rows: the full rows filtered by |r| < inner cutoff + skin (build positions), so in
+// the same increasing order; written without a branch, as the full rows are. inner_start_
+// holds each row's length.
+template <int Dim>
+void NeighborList<Dim>::fillInnerRows(std::size_t n) {
+  const double h_inner = inner_cutoff_ + skin_;
+  const double h_inner2 = h_inner * h_inner;
+  const auto& x = built_at_;
+  for (std::size_t i = 0; i < n; ++i) inner_start_[i + 1] += inner_start_[i];
+  resizeForOverwrite(inner_index_, inner_start_[n]);
+  parallelFor(n, [&](std::size_t i) {
+    const std::uint32_t size = inner_start_[i + 1] - inner_start_[i];
+    if (size == 0) return;
+    std::int32_t* const row = rowBuffer(size);
+    std::uint32_t m = 0;
+    for (const auto* j = begin(i); j != end(i); ++j) {
+      row[m] = *j;
+      m += (x[*j] - x[i]).squaredNorm() < h_inner2 ? 1u : 0u;
+    }
+    std::copy(row, row + size, inner_index_.data() + inner_start_[i]);
+  });
 }
 
 template class NeighborList<2>;

@@ -93,6 +93,14 @@ class NeighborList {
   void makeGrid(const std::vector<Vec<Dim>>& x);
   /// The rows at the positions built_at_, on the grid of the last makeGrid().
   void fillRows(const Particles<Dim>& particles);
+  /// Every candidate j of particle i, in a fixed order: f(j, |r_ij| < cutoff + skin), and
+  /// cell_done() after each cell (neighbors.cpp).
+  template <class Visit, class CellDone>
+  void visitCandidates(std::size_t i, Visit&& f, CellDone&& cell_done) const;
+  /// How many of the `size` entries of i's full row lie within the inner cutoff + skin.
+  std::uint32_t innerCount(std::size_t i, const std::int32_t* row, std::uint32_t size) const;
+  /// The inner rows from the full ones, once inner_start_ holds their lengths.
+  void fillInnerRows(std::size_t n);
   long cellCoord(const Vec<Dim>& x, int d) const {
     const double c = std::isfinite(x[d]) ? std::floor((x[d] - lo_[d]) / hc_) : 0.0;
     return std::clamp(static_cast<long>(c), 0L, dims_[d] - 1);
