@@ -187,6 +187,7 @@ struct PhaseRow {
 
 /// What the benchmark reports: the case, the timings and the machine's bandwidth.
 struct Summary {
+  std::string case_name;  // [case] name: c4-none unless --case
   int resolution = 0, steps = 0, threads = 0;
   double dt = 0.0;
   std::size_t particles = 0, fluid = 0, list_entries = 0;
@@ -199,10 +200,8 @@ struct Summary {
 };
 
 void printSummary(const Summary& b) {
-  std::printf(
-      "greenmps bench %s (%s): C4 without protection, h1/l0 = %d, dt = %.3g s, %d steps, "
-      "%d threads\n",
-      kVersion, kGitCommit, b.resolution, b.dt, b.steps, b.threads);
+  std::printf("greenmps bench %s (%s): case %s, h1/l0 = %d, dt = %.3g s, %d steps, %d threads\n",
+              kVersion, kGitCommit, b.case_name.c_str(), b.resolution, b.dt, b.steps, b.threads);
   std::printf("particles: %zu (fluid %zu)   neighbour-list entries %zu\n", b.particles, b.fluid,
               b.list_entries);
   double accounted = 0.0;
@@ -237,6 +236,7 @@ nlohmann::json toJson(const Summary& b) {
   nlohmann::json j;
   j["version"] = kVersion;
   j["git_commit"] = kGitCommit;
+  j["case"] = b.case_name;
   j["resolution"] = b.resolution;
   j["dt"] = b.dt;
   j["steps"] = b.steps;
@@ -281,6 +281,16 @@ int runBench(const BenchOptions& o) {
       o.case_file.empty()
           ? (std::filesystem::path(kSourceDir) / "cases" / "green-water" / "c4-none.toml").string()
           : o.case_file;
+  // The benchmark sets the resolution of a [green_water] case; another case would get an empty
+  // [green_water] from that override and a message about its missing keys instead.
+  if (!loadCase(file, o.overrides).green_water) {
+    std::fprintf(stderr,
+                 "greenmps bench: %s has no [green_water] table: the benchmark sets its "
+                 "resolution (green_water.resolution); give a green-water case "
+                 "(cases/green-water/*.toml)\n",
+                 file.c_str());
+    return 2;
+  }
   const double dt = paperTimeStep(o.resolution);
   char res[64], step[64];
   std::snprintf(res, sizeof(res), "green_water.resolution=%d", o.resolution);
@@ -299,6 +309,7 @@ int runBench(const BenchOptions& o) {
   }
   const PhaseTimes& pt = solver.phaseTimes();
   Summary b;
+  b.case_name = config.name;
   b.resolution = o.resolution;
   b.steps = o.steps;
   b.threads = threadCount();

@@ -47,6 +47,12 @@ add_test(NAME bench_refuses_unwritable_json
                  --json ${CMAKE_BINARY_DIR}/no-such-folder/bench.json)
 set_tests_properties(bench_refuses_unwritable_json PROPERTIES LABELS reliability
                      PASS_REGULAR_EXPRESSION "cannot write --json .*no-such-folder")
+# ... and a --case without [green_water], whose resolution it cannot set, naming the fix.
+add_test(NAME bench_refuses_case_without_green_water
+         COMMAND greenmps bench --case ${CMAKE_SOURCE_DIR}/cases/hydrostatic.toml --steps 1
+                 --json ${CMAKE_CURRENT_BINARY_DIR}/bench-hydrostatic.json)
+set_tests_properties(bench_refuses_case_without_green_water PROPERTIES LABELS reliability
+                     PASS_REGULAR_EXPRESSION "has no \\[green_water\\] table.*cases/green-water")
 
 # Every shipped case validates and builds its particles.
 file(GLOB SHIPPED_CASES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cases/*.toml
