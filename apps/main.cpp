@@ -347,7 +347,14 @@ int cliMain(int argc, char** argv) {
     return 2;
   }
   if (refusedUnknownCommand(app, argv[1])) return 2;
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help and --version end here with 0; a usage error gets the exit code of every other
+    // input error, 2, instead of CLI11's own (105 for a value out of range, 108 for flags that
+    // exclude each other).
+    return app.exit(e) == 0 ? 0 : 2;
+  }
   try {
     if (run->parsed())
       return runVerb(case_path, overrides, out, threads, joinArgs(argc, argv), resume, overwrite,

@@ -74,6 +74,13 @@ add_test(NAME cli_unknown_command COMMAND greenmps chek cases/hydrostatic.toml)
 set_tests_properties(cli_unknown_command PROPERTIES LABELS reliability
                      PASS_REGULAR_EXPRESSION "^greenmps: unknown command \"chek\" \\(did you mean \"check\"\\?\\); the commands: run, check, bench, study, report")
 
+# A usage error (a value out of range, flags that exclude each other) exits 2, as a bad case
+# file does, not with CLI11's own codes (105, 108).
+add_test(NAME cli_usage_error_exits_2
+         COMMAND sh -c "\"$0\" run x.toml --threads 0; a=$?; \"$0\" run x.toml --resume --overwrite; \
+b=$?; test $a -eq 2 && test $b -eq 2" $<TARGET_FILE:greenmps>)
+set_tests_properties(cli_usage_error_exits_2 PROPERTIES LABELS reliability)
+
 # check names the elements --set addresses, and --set reaches a generated probe by name.
 add_test(NAME check_set_generated_probe
          COMMAND greenmps check ${CMAKE_SOURCE_DIR}/cases/green-water/c4-none.toml
