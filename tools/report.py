@@ -172,6 +172,13 @@ class Run:
     def under_resolved(self):
         return self.resolution is not None and self.resolution < CONVERGED_RESOLUTION
 
+    @property
+    def ended_early(self):
+        """A complete run whose time.end is before its event's t_f (a short test run): its
+        impulses and V_m cover only [0, end], which the derived table and report.md say."""
+        return (self.complete and self.end is not None and self.t_f is not None
+                and self.end < self.t_f - 1e-9)
+
     def column(self, probe, name):
         s = self.series.get(probe, {})
         return s.get("time [s]", []), s.get(name, [])
@@ -503,6 +510,9 @@ def derived_rows(runs, refs):
                 note.append(refs.mismatch(r, ref))
         if r.under_resolved:
             note.append(f"under-resolved (h1/l0 < {CONVERGED_RESOLUTION})")
+        if r.ended_early:
+            note.append(f"ended at {r.end:g} s, before t_f = {r.t_f:g} s: I_F and V_m cover "
+                        f"0–{r.end:g} s")
         t = r.case.get("time", {})
         if t.get("courant_action") == "adapt":
             note.append(f"Δt adapted to C ≤ {t.get('courant_max')}")
@@ -1420,6 +1430,12 @@ def main():
                      f"(`{s.get('study_file')}`, greenmps {s.get('greenmps')}).")
     lines += ["", f"{complete} of {len(runs)} runs complete and in the numbers below; the others "
               "are listed with their status.", ""]
+    early = [r.name for r in runs if r.ended_early]
+    if early:
+        lines += [f"**{len(early)} run(s) ended before their event's t_f** ({', '.join(early)}): "
+                  "their I_F, V_m and reductions cover only their own run, not the paper's "
+                  "integration; run them to time.end ≥ t_f (1.3 s for C1, 1.7 s for C4) to "
+                  "compare them with the paper.", ""]
     lines += ["## Runs", "", md_table(
         ["run", "status", "h1/l0", "Δt [s]", "particles", "wall time [s]", "threads",
          "segments", "particle-steps/s (last segment)", "reason"],

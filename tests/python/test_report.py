@@ -840,5 +840,40 @@ class StepSensitivity(unittest.TestCase):
         self.assertEqual(report.step_sensitivity([ref100, plate100, fixed]), [])
 
 
+
+class EndedBeforeTf(unittest.TestCase):
+    """A complete run whose time.end is before its event's t_f (a shortened test run): its
+    I_F covers only its own run, and the derived table and report say so."""
+
+    @staticmethod
+    def member(root, name, end):
+        folder = os.path.join(root, name)
+        os.makedirs(os.path.join(folder, "series"))
+        with open(os.path.join(folder, "case.toml"), "w") as f:
+            f.write(f"[time]\nstep = 2e-4\nend = {end}\n")
+        with open(os.path.join(folder, "provenance.json"), "w") as f:
+            json.dump({"status": "completed", "green_water": {"h0": 0.3, "resolution": 32.0}}, f)
+        with open(os.path.join(folder, "series", "wall_a0.csv"), "w") as f:
+            f.write("time [s],Fx [N/m]\n")
+            for t in times(end):
+                f.write(f"{t},10.0\n")   # 10 N/m throughout: I_F = 10 × min(end, t_f)
+        return report.Run(folder)
+
+    def test_a_short_run_is_named_and_its_impulse_is_its_own(self):
+        with tempfile.TemporaryDirectory() as root:
+            short = self.member(root, "short", 0.2)
+            whole = self.member(root, "whole", 2.0)
+            self.assertTrue(short.ended_early)
+            self.assertFalse(whole.ended_early)
+            # Trapezoids of a constant are exact: 10 × 0.2 and 10 × 1.7 (t_f of C4).
+            self.assertAlmostEqual(short.IF_wall, 2.0, delta=1e-9)
+            self.assertAlmostEqual(whole.IF_wall, 17.0, delta=1e-9)
+            header, rows = report.derived_rows([short, whole], report.References([], {}))
+            note = {row[0]: row[header.index("note")] for row in rows}
+            self.assertIn("ended at 0.2 s, before t_f = 1.7 s: I_F and V_m cover 0–0.2 s",
+                          note["short"])
+            self.assertNotIn("ended at", note["whole"])
+
+
 if __name__ == "__main__":
     unittest.main()
