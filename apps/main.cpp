@@ -257,89 +257,125 @@ int reportError() {
   return 1;
 }
 
+/// What the command line sets, for every command.
+struct CliValues {
+  std::string case_path, out;
+  std::vector<std::string> overrides;
+  int threads = 0;
+  bool resume = false, overwrite = false;
+  MemoryGuard guard;
+  greenmps::BenchOptions bench;
+  std::string study_path, emit_slurm;
+  greenmps::StudyOptions study;
+  bool no_report = false;
+  std::vector<std::string> report_dirs;
+  std::string report_out;
+};
+
+CLI::App* addRun(CLI::App& app, CliValues& v) {
+  CLI::App* run = app.add_subcommand("run", "run a case into a run folder");
+  run->add_option("CASE", v.case_path, "case file (TOML)")->required();
+  run->add_option("--out", v.out, "run folder (default runs/<case name>)");
+  run->add_option("--threads", v.threads, "OpenMP threads (default: all cores)")
+      ->check(CLI::Range(1, 1024));
+  run->add_option("--set", v.overrides, "override a case key: KEY=VALUE (dotted TOML path)");
+  run->add_flag("--resume", v.resume, "continue the run folder from its checkpoint/");
+  run->add_flag("--overwrite", v.overwrite,
+                "replace a run already in the run folder (without it such a folder is refused)")
+      ->excludes("--resume");
+  run->add_option("--max-memory", v.guard.max_memory_gb,
+                  "refuse cases estimated above this many GB (default: 80 % of RAM)")
+      ->check(CLI::PositiveNumber);
+  run->add_flag("--force", v.guard.force, "run even when the memory estimate is over the limit");
+  return run;
+}
+
+CLI::App* addCheck(CLI::App& app, CliValues& v) {
+  CLI::App* check = app.add_subcommand("check", "validate a case and write its initial state");
+  check->add_option("CASE", v.case_path, "case file (TOML)")->required();
+  check->add_option("--out", v.out, "folder for the initial state (default runs/<case name>)");
+  check->add_option("--set", v.overrides, "override a case key: KEY=VALUE (dotted TOML path)");
+  check
+      ->add_option("--max-memory", v.guard.max_memory_gb,
+                   "refuse cases estimated above this many GB (default: 80 % of RAM)")
+      ->check(CLI::PositiveNumber);
+  check->add_flag("--force", v.guard.force, "build the particles even over the memory limit");
+  return check;
+}
+
+CLI::App* addBench(CLI::App& app, CliValues& v) {
+  CLI::App* bench = app.add_subcommand("bench", "the performance benchmark (docs/performance.md)");
+  bench->add_option("--resolution", v.bench.resolution, "h1/l0 of the C4 case (16..256)")
+      ->check(CLI::Range(4, 512));
+  bench->add_option("--threads", v.bench.threads, "OpenMP threads")->check(CLI::Range(1, 1024));
+  bench->add_option("--steps", v.bench.steps, "time steps from t = 0")
+      ->check(CLI::Range(1, 1000000));
+  bench->add_option("--case", v.bench.case_file, "a [green_water] case file instead of C4");
+  bench->add_option("--json", v.bench.json_path, "where to write the results");
+  bench->add_option("--set", v.bench.overrides, "override a case key: KEY=VALUE");
+  return bench;
+}
+
+CLI::App* addStudy(CLI::App& app, CliValues& v) {
+  CLI::App* study = app.add_subcommand(
+      "study",
+      "run a parameter matrix (skipping complete members, resuming interrupted ones), "
+      "then report");
+  study->add_option("STUDY", v.study_path, "study file (TOML)")->required();
+  study->add_option("--jobs", v.study.jobs, "members run at once (default 1)")
+      ->check(CLI::Range(1, 256));
+  study
+      ->add_option("--threads", v.study.threads,
+                   "threads in all, shared by the jobs (default: all cores)")
+      ->check(CLI::Range(1, 1024));
+  study->add_option("--only", v.study.only, "run only members matching this glob");
+  study
+      ->add_option("--member-index", v.study.member_index,
+                   "run only the I-th selected member (Slurm array task)")
+      ->check(CLI::Range(0, 100000));
+  study->add_flag("--list", v.study.list, "list the members and their states; run nothing");
+  study->add_flag("--no-report", v.no_report, "do not write the report at the end");
+  study->add_option("--report-out", v.study.report_out,
+                    "report folder (default <study folder>/report)");
+  study->add_option("--emit-slurm", v.emit_slurm,
+                    "write a Slurm job array for the study into this folder; run nothing");
+  return study;
+}
+
+CLI::App* addReport(CLI::App& app, CliValues& v) {
+  CLI::App* report = app.add_subcommand("report", "derived quantities, tables and plots");
+  report->add_option("DIR", v.report_dirs, "run folders or study folders")->required();
+  report->add_option("--out", v.report_out,
+                     "report folder (default <study folder>/report, or ./report)");
+  return report;
+}
+
+/// `greenmps study`: the study run, or with --emit-slurm its Slurm job array.
+int studyVerb(CliValues& v) {
+  const greenmps::Study s = greenmps::loadStudy(v.study_path);
+  if (!v.emit_slurm.empty()) {
+    const int t = v.study.threads > 0 ? v.study.threads : 2;
+    for (const auto& f : greenmps::emitSlurm(s, v.emit_slurm, v.study_path, "", t, v.study.only)) {
+      std::printf("wrote %s\n", f.string().c_str());
+    }
+    return 0;
+  }
+  v.study.report = !v.no_report;
+  return greenmps::runStudy(s, v.study);
+}
+
 /// The command line; main() below only adds a last catch, so that nothing escapes it.
 int cliMain(int argc, char** argv) {
   CLI::App app{"greenmps: MPS solver for green water on fixed structures", "greenmps"};
   app.set_version_flag("--version",
                        std::string(greenmps::kVersion) + " (" + greenmps::kGitCommit + ")");
   app.require_subcommand(1);
-
-  std::string case_path, out;
-  std::vector<std::string> overrides;
-  int threads = 0;
-
-  CLI::App* run = app.add_subcommand("run", "run a case into a run folder");
-  run->add_option("CASE", case_path, "case file (TOML)")->required();
-  run->add_option("--out", out, "run folder (default runs/<case name>)");
-  run->add_option("--threads", threads, "OpenMP threads (default: all cores)")
-      ->check(CLI::Range(1, 1024));
-  run->add_option("--set", overrides, "override a case key: KEY=VALUE (dotted TOML path)");
-  bool resume = false;
-  run->add_flag("--resume", resume, "continue the run folder from its checkpoint/");
-  bool overwrite = false;
-  run->add_flag("--overwrite", overwrite,
-                "replace a run already in the run folder (without it such a folder is refused)")
-      ->excludes("--resume");
-  MemoryGuard guard;
-  run->add_option("--max-memory", guard.max_memory_gb,
-                  "refuse cases estimated above this many GB (default: 80 % of RAM)")
-      ->check(CLI::PositiveNumber);
-  run->add_flag("--force", guard.force, "run even when the memory estimate is over the limit");
-
-  CLI::App* check = app.add_subcommand("check", "validate a case and write its initial state");
-  check->add_option("CASE", case_path, "case file (TOML)")->required();
-  check->add_option("--out", out, "folder for the initial state (default runs/<case name>)");
-  check->add_option("--set", overrides, "override a case key: KEY=VALUE (dotted TOML path)");
-  check
-      ->add_option("--max-memory", guard.max_memory_gb,
-                   "refuse cases estimated above this many GB (default: 80 % of RAM)")
-      ->check(CLI::PositiveNumber);
-  check->add_flag("--force", guard.force, "build the particles even over the memory limit");
-
-  greenmps::BenchOptions bench_options;
-  CLI::App* bench = app.add_subcommand("bench", "the performance benchmark (docs/performance.md)");
-  bench->add_option("--resolution", bench_options.resolution, "h1/l0 of the C4 case (16..256)")
-      ->check(CLI::Range(4, 512));
-  bench->add_option("--threads", bench_options.threads, "OpenMP threads")
-      ->check(CLI::Range(1, 1024));
-  bench->add_option("--steps", bench_options.steps, "time steps from t = 0")
-      ->check(CLI::Range(1, 1000000));
-  bench->add_option("--case", bench_options.case_file, "a [green_water] case file instead of C4");
-  bench->add_option("--json", bench_options.json_path, "where to write the results");
-  bench->add_option("--set", bench_options.overrides, "override a case key: KEY=VALUE");
-
-  std::string study_path, emit_slurm;
-  greenmps::StudyOptions study_options;
-  CLI::App* study = app.add_subcommand(
-      "study",
-      "run a parameter matrix (skipping complete members, resuming interrupted ones), "
-      "then report");
-  study->add_option("STUDY", study_path, "study file (TOML)")->required();
-  study->add_option("--jobs", study_options.jobs, "members run at once (default 1)")
-      ->check(CLI::Range(1, 256));
-  study
-      ->add_option("--threads", study_options.threads,
-                   "threads in all, shared by the jobs (default: all cores)")
-      ->check(CLI::Range(1, 1024));
-  study->add_option("--only", study_options.only, "run only members matching this glob");
-  study
-      ->add_option("--member-index", study_options.member_index,
-                   "run only the I-th selected member (Slurm array task)")
-      ->check(CLI::Range(0, 100000));
-  study->add_flag("--list", study_options.list, "list the members and their states; run nothing");
-  bool no_report = false;
-  study->add_flag("--no-report", no_report, "do not write the report at the end");
-  study->add_option("--report-out", study_options.report_out,
-                    "report folder (default <study folder>/report)");
-  study->add_option("--emit-slurm", emit_slurm,
-                    "write a Slurm job array for the study into this folder; run nothing");
-
-  std::vector<std::string> report_dirs;
-  std::string report_out;
-  CLI::App* report = app.add_subcommand("report", "derived quantities, tables and plots");
-  report->add_option("DIR", report_dirs, "run folders or study folders")->required();
-  report->add_option("--out", report_out,
-                     "report folder (default <study folder>/report, or ./report)");
+  CliValues v;
+  CLI::App* run = addRun(app, v);
+  CLI::App* check = addCheck(app, v);
+  CLI::App* bench = addBench(app, v);
+  CLI::App* study = addStudy(app, v);
+  CLI::App* report = addReport(app, v);
 
   // Without a command, the help; a mistyped one is named.
   if (argc == 1) {
@@ -357,24 +393,12 @@ int cliMain(int argc, char** argv) {
   }
   try {
     if (run->parsed())
-      return runVerb(case_path, overrides, out, threads, joinArgs(argc, argv), resume, overwrite,
-                     guard);
-    if (check->parsed()) return checkVerb(case_path, overrides, out, guard);
-    if (bench->parsed()) return greenmps::runBench(bench_options);
-    if (study->parsed()) {
-      const greenmps::Study s = greenmps::loadStudy(study_path);
-      if (!emit_slurm.empty()) {
-        const int t = study_options.threads > 0 ? study_options.threads : 2;
-        for (const auto& f :
-             greenmps::emitSlurm(s, emit_slurm, study_path, "", t, study_options.only)) {
-          std::printf("wrote %s\n", f.string().c_str());
-        }
-        return 0;
-      }
-      study_options.report = !no_report;
-      return greenmps::runStudy(s, study_options);
-    }
-    if (report->parsed()) return greenmps::runReport(report_dirs, report_out);
+      return runVerb(v.case_path, v.overrides, v.out, v.threads, joinArgs(argc, argv), v.resume,
+                     v.overwrite, v.guard);
+    if (check->parsed()) return checkVerb(v.case_path, v.overrides, v.out, v.guard);
+    if (bench->parsed()) return greenmps::runBench(v.bench);
+    if (study->parsed()) return studyVerb(v);
+    if (report->parsed()) return greenmps::runReport(v.report_dirs, v.report_out);
   } catch (...) {
     return reportError();
   }
