@@ -4,8 +4,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 namespace greenmps {
@@ -148,16 +150,29 @@ Lattice latticeOver(const CaseConfig& config) {
     for (const auto& s : b.shapes) addShapeBounds(s, pad, box);
   // Exactly the nodes whose centres lie inside the bounds: a padding node outside a tank
   // would be non-solid and turn the tank's outer face into a wetted wall.
+  // Counted in doubles and checked before any conversion: a body 1e300 m away (run with
+  // --force past the memory estimate) would otherwise overflow the integer node indices.
   constexpr double kSnap = 1e-9;
-  lat.i0 = static_cast<long>(std::floor(box.x0 / lat.l0 + kSnap));
-  lat.j0 = static_cast<long>(std::floor(box.y0 / lat.l0 + kSnap));
-  lat.nx = static_cast<long>(std::ceil(box.x1 / lat.l0 - kSnap)) - lat.i0;
-  lat.ny = static_cast<long>(std::ceil(box.y1 / lat.l0 - kSnap)) - lat.j0;
-  if (lat.nx <= 0 || lat.ny <= 0 ||
-      static_cast<double>(lat.nx) * static_cast<double>(lat.ny) > 2.0e9)
-    throw GeometryError("the lattice for spacing " + std::to_string(lat.l0) + " m has " +
-                        std::to_string(lat.nx) + " x " + std::to_string(lat.ny) +
-                        " nodes: choose a larger particles.spacing");
+  const double i0 = std::floor(box.x0 / lat.l0 + kSnap);
+  const double j0 = std::floor(box.y0 / lat.l0 + kSnap);
+  const double nx = std::ceil(box.x1 / lat.l0 - kSnap) - i0;
+  const double ny = std::ceil(box.y1 / lat.l0 - kSnap) - j0;
+  constexpr double kMaxIndex = 1e15;  // node indices stay exact integers in a double and a long
+  if (!(nx > 0.0 && ny > 0.0 && nx * ny <= 2.0e9 && std::abs(i0) < kMaxIndex &&
+        std::abs(j0) < kMaxIndex)) {
+    char text[160];
+    std::snprintf(text, sizeof text, "the lattice for spacing %g m has %.6g x %.6g nodes", lat.l0,
+                  nx, ny);
+    throw GeometryError(std::string(text) +
+                        (nx * ny <= 2.0e9 && nx > 0.0 && ny > 0.0
+                             ? " at lattice indices past 1e15 (a shape too far from the origin):"
+                               " move the case's shapes near the origin"
+                             : ": choose a larger particles.spacing or a smaller region"));
+  }
+  lat.i0 = static_cast<long>(i0);
+  lat.j0 = static_cast<long>(j0);
+  lat.nx = static_cast<long>(nx);
+  lat.ny = static_cast<long>(ny);
   return lat;
 }
 

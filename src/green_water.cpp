@@ -121,11 +121,19 @@ void require(const GreenWaterConfig& g, double l0, const std::string& what, doub
   const double resolution = std::ceil(g.h1 / spacing_max * (1.0 - kRelTol));
   char needed_text[16];
   std::snprintf(needed_text, sizeof needed_text, "%.3g", needed);
-  throw CaseError(
-      g.protection.file, g.protection.line,
-      what + " " + mm(length) + " mm is " + oneDecimal(length / l0) + " l0 at l0 = " + mm(l0) +
-          " mm; at least " + needed_text + " l0 is needed (spacing <= " + mm(spacing_max) +
-          " mm, i.e. resolution >= " + std::to_string(static_cast<long>(resolution)) + ")");
+  // A length far below any spacing (found by the fuzzer: a thickness of 6e-40 m) needs a
+  // resolution no integer type holds: it is written as a number, not converted.
+  char resolution_text[64];
+  if (resolution < 1e9)
+    std::snprintf(resolution_text, sizeof resolution_text, "%ld", static_cast<long>(resolution));
+  else
+    std::snprintf(resolution_text, sizeof resolution_text, "%.3g, more than any run can have",
+                  resolution);
+  throw CaseError(g.protection.file, g.protection.line,
+                  what + " " + mm(length) + " mm is " + oneDecimal(length / l0) +
+                      " l0 at l0 = " + mm(l0) + " mm; at least " + needed_text +
+                      " l0 is needed (spacing <= " + mm(spacing_max) +
+                      " mm, i.e. resolution >= " + resolution_text + ")");
 }
 
 void checkResolvable(const GreenWaterConfig& g, double l0) {

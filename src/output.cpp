@@ -439,15 +439,22 @@ std::vector<RunSegment> readSegments(const std::filesystem::path& path, std::str
   auto number = [](const nlohmann::json& o, const char* key, double fallback) {
     return o.contains(key) && o[key].is_number() ? o[key].get<double>() : fallback;
   };
+  // A count read from the file: the fallback when it is not a whole number a long holds (a
+  // hand-edited 1e300 would make the conversion undefined).
+  auto count = [&](const nlohmann::json& o, const char* key, double fallback) {
+    const double v = number(o, key, fallback);
+    return std::abs(v) < 9.0e18 && v == std::floor(v) ? static_cast<long>(v)
+                                                      : static_cast<long>(fallback);
+  };
   auto segment = [&](const nlohmann::json& o) {
     RunSegment s;
     s.git_commit = text(o, "git_commit");
-    s.threads = static_cast<int>(number(o, "threads", 1));
+    s.threads = static_cast<int>(std::clamp(count(o, "threads", 1), 1L, 1L << 20));
     s.start_time = text(o, "start_time");
     s.end_time = text(o, "end_time");
     s.wall_seconds = number(o, "wall_seconds", 0.0);
-    s.step_from = static_cast<long>(number(o, "step_from", -1.0));  // -1: not recorded
-    s.step_to = static_cast<long>(number(o, "step_to", number(o, "steps", 0.0)));
+    s.step_from = count(o, "step_from", -1.0);  // -1: not recorded
+    s.step_to = count(o, "step_to", static_cast<double>(count(o, "steps", 0.0)));
     s.status = text(o, "status");
     if (s.status == "running") s.status = "killed";
     return s;

@@ -12,6 +12,20 @@
 
 using namespace greenmps;
 
+namespace {
+/// A body of one box shape.
+Body boxBody(const std::string& name, Point2 min, Point2 max) {
+  Body b;
+  b.name = name;
+  Shape s;
+  s.kind = "box";
+  s.min = min;
+  s.max = max;
+  b.shapes.push_back(s);
+  return b;
+}
+}  // namespace
+
 TEST(Geometry, TankCountsLayersAndIds) {
   // Interior 0.1 × 0.06 m at l0 = 5 mm: 20 × 12 nodes; water 0.04 deep: 20 × 8 fluid.
   // Three layers: walls left/right 3 × 12 each, floor 3 × (20 + 6) → 72 + 78 = 150 solid;
@@ -108,14 +122,7 @@ TEST(Geometry, WallFaceAreasSumToWettedLengths) {
 TEST(Geometry, ThinPlateHasWallOnBothFaces) {
   // A 15 mm plate at l0 = 5 mm standing in the water: 3 nodes thick → wall, dummy, wall.
   auto c = test::tankCase(0.2, 0.1, 0.15, 0.005);
-  Body plate;
-  plate.name = "plate";
-  Shape s;
-  s.kind = "box";
-  s.min = {0.1, 0.0};
-  s.max = {0.115, 0.08};
-  plate.shapes.push_back(s);
-  c.bodies.push_back(plate);
+  c.bodies.push_back(boxBody("plate", {0.1, 0.0}, {0.115, 0.08}));
   const Particles<2> p = buildParticles(c);
   int wall_left = 0, wall_right = 0, dummy_mid = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -133,6 +140,20 @@ TEST(Geometry, ThinPlateHasWallOnBothFaces) {
 TEST(Geometry, EmptyFluidRegionIsRefused) {
   auto c = test::tankCase(0.1, 0.001, 0.06, 0.005);  // thinner than l0 / 2
   EXPECT_THROW(buildParticles(c), GeometryError);
+}
+
+// A body 1e300 m away (a case run with --force past its memory estimate) asks for a lattice of
+// 2e302 columns: refused with that count, before any index is converted to an integer (the
+// conversion overflowed, and the message read -9223372036854775808).
+TEST(Geometry, ALatticeNoIntegerHoldsIsRefusedWithItsSize) {
+  auto c = test::tankCase(0.2, 0.1, 0.15, 0.01);
+  c.bodies.push_back(boxBody("far", {1e300, 0.0}, {2e300, 0.1}));
+  try {
+    (void)buildParticles(c);
+    FAIL() << "a lattice of 2e302 columns was built";
+  } catch (const GeometryError& e) {
+    EXPECT_NE(std::string(e.what()).find("has 2e+302 x"), std::string::npos) << e.what();
+  }
 }
 
 namespace {
@@ -245,14 +266,7 @@ TEST(Geometry, TankOutsideStaysDummyWhenLatticeIsWider) {
   // A body beyond the tank's right wall widens the lattice; the void outside the tank must
   // not wet the tank's outer face, which stays dummy.
   auto c = test::tankCase(0.1, 0.04, 0.06, 0.005);
-  Body post;
-  post.name = "post";
-  Shape s;
-  s.kind = "box";
-  s.min = {0.2, -0.015};
-  s.max = {0.22, 0.03};
-  post.shapes.push_back(s);
-  c.bodies.push_back(post);
+  c.bodies.push_back(boxBody("post", {0.2, -0.015}, {0.22, 0.03}));
   const Particles<2> p = buildParticles(c);
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.body[i] != 0) continue;

@@ -258,6 +258,24 @@ TEST_F(OutputTest, SegmentsOfAnOlderProvenanceAreItsTopLevelFields) {
   EXPECT_NE(problem.find("not a JSON object"), std::string::npos);
 }
 
+// Counts that no integer holds (a hand-edited file) read as "not recorded", not as the result
+// of an undefined conversion; a thread count is kept within [1, 2^20].
+TEST_F(OutputTest, SegmentCountsOutOfRangeReadAsNotRecorded) {
+  const fs::path p = dir_ / "provenance.json";
+  {
+    std::ofstream out(p);
+    out << R"({"status": "interrupted", "threads": 1e300, "wall_seconds": 1.0,
+               "segments": [{"threads": -5, "step_from": 1e300, "step_to": 2.5,
+                             "status": "completed"}]})";
+  }
+  std::string problem;
+  const std::vector<RunSegment> back = readSegments(p, problem);
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_EQ(back[0].threads, 1);
+  EXPECT_EQ(back[0].step_from, -1);
+  EXPECT_EQ(back[0].step_to, 0);  // 2.5 is no count: the fallback, the absent "steps" (0)
+}
+
 TEST(UtcNow, HasIsoFormat) {
   const std::string t = utcNow();
   ASSERT_EQ(t.size(), 20u) << t;
