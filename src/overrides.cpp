@@ -84,7 +84,9 @@ void applyOverride(toml::table& root, const std::string& text, Origins& origins)
   for (std::size_t i = 0; i < parts.size(); ++i) {
     const std::string& part = parts[i];
     const bool last = i + 1 == parts.size();
-    const std::string parent_path = path.empty() ? "the case" : path;
+    // Made only for a message: a copy each part would allocate the square of a long key.
+    const std::size_t parent_length = path.size();
+    auto parent = [&] { return parent_length ? path.substr(0, parent_length) : "the case"; };
     path += (path.empty() ? "" : ".") + part;
     toml::node* next = nullptr;
     if (auto* t = current->as_table()) {
@@ -101,14 +103,14 @@ void applyOverride(toml::table& root, const std::string& text, Origins& origins)
     } else if (auto* a = current->as_array()) {
       const auto index = elementIndex(*a, part);
       if (!index && parseIndex(part)) {
-        fail("cannot set " + key + ": " + parent_path + " has " + std::to_string(a->size()) +
+        fail("cannot set " + key + ": " + parent() + " has " + std::to_string(a->size()) +
              " element(s), no index " + part);
       }
       if (!index && !a->is_array_of_tables()) {
-        fail("cannot set " + key + ": " + parent_path + " is an array, use an index");
+        fail("cannot set " + key + ": " + parent() + " is an array, use an index");
       }
       if (!index) {
-        fail("cannot set " + key + ": " + parent_path + " has no element named " + inQuotes(part) +
+        fail("cannot set " + key + ": " + parent() + " has no element named " + inQuotes(part) +
              ": address an element by its name or by its index from 0");
       }
       if (last) {
@@ -119,8 +121,8 @@ void applyOverride(toml::table& root, const std::string& text, Origins& origins)
       next = a->get(*index);
     } else {
       const std::string type = typeName(*current);
-      fail("cannot set " + key + ": " + parent_path + (type[0] == 'i' ? " is an " : " is a ") +
-           type + ", not a table");
+      fail("cannot set " + key + ": " + parent() + (type[0] == 'i' ? " is an " : " is a ") + type +
+           ", not a table");
     }
     current = next;
   }

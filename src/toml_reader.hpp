@@ -37,9 +37,12 @@ class Origins {
   [[noreturn]] void fail(const toml::node* node, const std::string& message) const;
 
  private:
+  void mark(const toml::node& node, std::size_t text);
+
   std::string file_;
-  int fixed_line_ = 0;  // 0: each node's own source line
-  std::unordered_map<const toml::node*, std::string> overrides_;
+  int fixed_line_ = 0;                                            // 0: each node's own source line
+  std::vector<std::string> texts_;                                // the overrides' texts
+  std::unordered_map<const toml::node*, std::size_t> overrides_;  // node: index in texts_
 };
 
 /// An allowed interval for a number; a bound may be named after another key ("time.step").

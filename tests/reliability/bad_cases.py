@@ -5,7 +5,8 @@ For each tests/bad-cases/NAME.toml, NAME.expect holds a regex that must match th
 "FILE:" of that line (so it names the line number). Besides the files on disk, the runner
 makes a few that are better generated than committed: a missing file, a folder, a file over
 the 16 MiB limit, a file just under it. Each must give exactly one stderr line
-"FILE:LINE: message", exit code 2 (not a signal, not 1), and finish within 10 s.
+"FILE:LINE: message", exit code 2 (not a signal, not 1), and finish within 10 s. Last, an
+override with a 5 000-part key must be refused within a memory bound (deep_override).
 
 Usage: bad_cases.py GREENMPS BAD_CASES_DIR WORKDIR
 """
@@ -43,6 +44,33 @@ def generated(work):
         f.write("surprise = 1\n")
     cases.append((big, r'^15363: unknown key "surprise" in \[case\]'))
     return cases
+
+
+def deep_override(exe, work):
+    """An override whose 60 kB key has 5 000 parts ("abcdefghijk.abcdefghijk...=1") is refused
+    at its first part, and its memory stays that of a small case: each table on the key's path
+    used to keep its own copy of the text, 383 MB in a release build, 562 MB under the
+    sanitizers (found by fuzzing). The bound, 100 MB, is above the sanitizer build's own
+    footprint and far below the old growth. Problems, as a list."""
+    case = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "cases",
+                        "hydrostatic.toml")
+    key = ".".join(["abcdefghijk"] * 5000)
+    p = subprocess.Popen([exe, "check", case, "--out", os.path.join(work, "out-deep"),
+                          "--set", key + "=1"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    err = p.stderr.read().decode("utf-8", "replace")
+    _, status, usage = os.wait4(p.pid, 0)
+    p.returncode = os.waitstatus_to_exitcode(status)
+    problems = []
+    if p.returncode != 2:
+        problems.append(f"exit {p.returncode}, expected 2")
+    if not err.rstrip().endswith("=1:0: unknown table [abcdefghijk]"):
+        problems.append(f"message {err[-120:]!r}")
+    peak_mb = usage.ru_maxrss / 1024.0  # KiB on Linux
+    if peak_mb > 100.0:
+        problems.append(f"peak memory {peak_mb:.0f} MB, expected < 100 MB")
+    print(f"{'FAIL' if problems else 'ok  '} deep override (5 000 parts, 60 kB): "
+          f"peak {peak_mb:.0f} MB{': ' + '; '.join(problems) if problems else ''}")
+    return problems
 
 
 def main():
@@ -101,6 +129,8 @@ def main():
             print(f"FAIL {label}: {'; '.join(problems)}\n  stderr: {err[:500]!r}")
         else:
             print(f"ok   {label}: {lines[0][len(path) + 1:][:110]}")
+    if deep_override(exe, work):
+        failures += 1
     print(f"{len(cases)} bad inputs ({on_disk} files in {corpus}, {len(cases) - on_disk} "
           f"generated), {failures} failed; slowest {slowest[1]} {slowest[0]:.2f} s")
     return 1 if failures else 0
