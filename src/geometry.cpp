@@ -158,16 +158,15 @@ Lattice latticeOver(const CaseConfig& config) {
   const double nx = std::ceil(box.x1 / lat.l0 - kSnap) - i0;
   const double ny = std::ceil(box.y1 / lat.l0 - kSnap) - j0;
   constexpr double kMaxIndex = 1e15;  // node indices stay exact integers in a double and a long
-  if (!(nx > 0.0 && ny > 0.0 && nx * ny <= 2.0e9 && std::abs(i0) < kMaxIndex &&
-        std::abs(j0) < kMaxIndex)) {
+  const bool fits = nx > 0.0 && ny > 0.0 && nx * ny <= 2.0e9;
+  if (!(fits && std::abs(i0) < kMaxIndex && std::abs(j0) < kMaxIndex)) {
     char text[160];
     std::snprintf(text, sizeof text, "the lattice for spacing %g m has %.6g x %.6g nodes", lat.l0,
                   nx, ny);
     throw GeometryError(std::string(text) +
-                        (nx * ny <= 2.0e9 && nx > 0.0 && ny > 0.0
-                             ? " at lattice indices past 1e15 (a shape too far from the origin):"
-                               " move the case's shapes near the origin"
-                             : ": choose a larger particles.spacing or a smaller region"));
+                        (fits ? " at lattice indices past 1e15 (a shape too far from the origin):"
+                                " move the case's shapes near the origin"
+                              : ": choose a larger particles.spacing or a smaller region"));
   }
   lat.i0 = static_cast<long>(i0);
   lat.j0 = static_cast<long>(j0);

@@ -412,11 +412,8 @@ void NeighborList<Dim>::fillRows(const Particles<Dim>& particles) {
 template <int Dim>
 std::uint32_t NeighborList<Dim>::innerCount(std::size_t i, const std::int32_t* row,
                                             std::uint32_t size) const {
-  const double h_inner = inner_cutoff_ + skin_;
-  const double h_inner2 = h_inner * h_inner;
   std::uint32_t count = 0;
-  for (std::uint32_t k = 0; k < size; ++k)
-    count += (built_at_[row[k]] - built_at_[i]).squaredNorm() < h_inner2 ? 1u : 0u;
+  for (std::uint32_t k = 0; k < size; ++k) count += isInner(i, row[k]) ? 1u : 0u;
   return count;
 }
 
@@ -425,9 +422,6 @@ std::uint32_t NeighborList<Dim>::innerCount(std::size_t i, const std::int32_t* r
 // holds each row's length.
 template <int Dim>
 void NeighborList<Dim>::fillInnerRows(std::size_t n) {
-  const double h_inner = inner_cutoff_ + skin_;
-  const double h_inner2 = h_inner * h_inner;
-  const auto& x = built_at_;
   for (std::size_t i = 0; i < n; ++i) inner_start_[i + 1] += inner_start_[i];
   resizeForOverwrite(inner_index_, inner_start_[n]);
   parallelFor(n, [&](std::size_t i) {
@@ -437,7 +431,7 @@ void NeighborList<Dim>::fillInnerRows(std::size_t n) {
     std::uint32_t m = 0;
     for (const auto* j = begin(i); j != end(i); ++j) {
       row[m] = *j;
-      m += (x[*j] - x[i]).squaredNorm() < h_inner2 ? 1u : 0u;
+      m += isInner(i, *j) ? 1u : 0u;
     }
     std::copy(row, row + size, inner_index_.data() + inner_start_[i]);
   });

@@ -101,6 +101,11 @@ class NeighborList {
   std::uint32_t innerCount(std::size_t i, const std::int32_t* row, std::uint32_t size) const;
   /// The inner rows from the full ones, once inner_start_ holds their lengths.
   void fillInnerRows(std::size_t n);
+  /// Whether j was within the inner cutoff + skin of i at the build positions.
+  bool isInner(std::size_t i, std::int32_t j) const {
+    const double h = inner_cutoff_ + skin_;
+    return (built_at_[static_cast<std::size_t>(j)] - built_at_[i]).squaredNorm() < h * h;
+  }
   long cellCoord(const Vec<Dim>& x, int d) const {
     const double c = std::isfinite(x[d]) ? std::floor((x[d] - lo_[d]) / hc_) : 0.0;
     return std::clamp(static_cast<long>(c), 0L, dims_[d] - 1);

@@ -60,6 +60,7 @@ void applyOverride(toml::table& root, const std::string& text, Origins& origins)
   const std::string where = "--set " + text;
   auto fail = [&](const std::string& message) { throw CaseError(where, 0, message); };
   const std::vector<std::string> parts = overrideKey(text);
+  const std::size_t text_id = origins.addOverride(text);
   const std::string key = trim(std::string_view(text).substr(0, text.find('=')));
   const std::string value_text = trim(std::string_view(text).substr(text.find('=') + 1));
 
@@ -97,7 +98,7 @@ void applyOverride(toml::table& root, const std::string& text, Origins& origins)
           fail("cannot set " + key + ": " + path + " is not in the case");
         t->insert(part, toml::table{});
         // A table the override brings into being is its doing: report what it lacks there.
-        origins.markOverride(*t->get(part), text);
+        origins.markOverride(*t->get(part), text_id);
       }
       next = t->get(part);
     } else if (auto* a = current->as_array()) {
@@ -126,7 +127,7 @@ void applyOverride(toml::table& root, const std::string& text, Origins& origins)
     }
     current = next;
   }
-  origins.markOverride(*current, text);
+  origins.markOverride(*current, text_id);
 }
 
 }  // namespace greenmps::toml_reader

@@ -256,7 +256,6 @@ class Scheduler {
         threads_(std::max(1, totalThreads(options) / jobs_)),
         current_(study.members.size(), 0),
         work_(study.members.size(), 0.0),
-        end_time_(study.members.size(), 0.0),
         start_fraction_(study.members.size(), 0.0),
         tty_(isatty(STDERR_FILENO) != 0) {}
 
@@ -284,10 +283,10 @@ class Scheduler {
   const char* cr() const { return tty_ ? "\r\033[K" : ""; }
   fs::path logOf(const StudyMember& m) const { return study_.output / "logs" / (m.name + ".txt"); }
   double loggedFraction(std::size_t i) const {
-    return end_time_[i] > 0
-               ? std::min(1.0, loggedTime(memberFolder(study_, study_.members[i]) / "log.txt") /
-                                   end_time_[i])
-               : 0.0;
+    const double end = configs_[i].time.end;
+    return end > 0 ? std::min(1.0,
+                              loggedTime(memberFolder(study_, study_.members[i]) / "log.txt") / end)
+                   : 0.0;
   }
   void launchWhileRoom();
   void reap();
@@ -304,7 +303,7 @@ class Scheduler {
   std::vector<char> current_;
   // Work of each member (particle-steps, estimated) for the progress line and ETA; a resumed
   // member counts from the fraction it had reached.
-  std::vector<double> work_, end_time_, start_fraction_;
+  std::vector<double> work_, start_fraction_;
   std::vector<std::size_t> queue_;
   std::vector<Running> running_;
   std::size_t next_ = 0;
@@ -321,7 +320,6 @@ void Scheduler::plan(const std::vector<std::size_t>& selected) {
     const CaseConfig& c = configs_[i];
     const ResourceEstimate e = estimateResources(c);
     work_[i] = e.particles * e.steps;
-    end_time_[i] = c.time.end;
     const StudyMember& m = study_.members[i];
     if (states_[i] == MemberState::complete) {
       ++skipped_;

@@ -47,20 +47,20 @@ std::string trim(std::string_view s) {
 
 // ---- Origins ------------------------------------------------------------------------------
 
-void Origins::markOverride(const toml::node& node, const std::string& text) {
+std::size_t Origins::addOverride(const std::string& text) {
   // Each text is kept once, the nodes hold its index: an override marks every table on its
   // path and every element of its value, and a copy each made a 60 kB key of 5 000 parts take
   // 300 MB (found by fuzzing).
-  if (texts_.empty() || texts_.back() != text) texts_.push_back(text);
-  mark(node, texts_.size() - 1);
+  texts_.push_back(text);
+  return texts_.size() - 1;
 }
 
-void Origins::mark(const toml::node& node, std::size_t text) {
+void Origins::markOverride(const toml::node& node, std::size_t text) {
   overrides_[&node] = text;
   if (const auto* t = node.as_table()) {
-    for (auto&& [key, child] : *t) mark(child, text);
+    for (auto&& [key, child] : *t) markOverride(child, text);
   } else if (const auto* a = node.as_array()) {
-    for (const auto& child : *a) mark(child, text);
+    for (const auto& child : *a) markOverride(child, text);
   }
 }
 

@@ -26,8 +26,10 @@ class Origins {
   Origins(std::string file, int line) : file_(std::move(file)), fixed_line_(line) {}
   const std::string& file() const { return file_; }
 
-  /// Marks `node` and every node below it as written by the override `text`.
-  void markOverride(const toml::node& node, const std::string& text);
+  /// Registers the override `text`; its index marks the nodes it writes (markOverride).
+  std::size_t addOverride(const std::string& text);
+  /// Marks `node` and every node below it as written by the override of index `text`.
+  void markOverride(const toml::node& node, std::size_t text);
 
   /// FILE and LINE for a message about `node`. A null node means "the document" (line 1).
   std::string fileOf(const toml::node* node) const;
@@ -37,8 +39,6 @@ class Origins {
   [[noreturn]] void fail(const toml::node* node, const std::string& message) const;
 
  private:
-  void mark(const toml::node& node, std::size_t text);
-
   std::string file_;
   int fixed_line_ = 0;                                            // 0: each node's own source line
   std::vector<std::string> texts_;                                // the overrides' texts
