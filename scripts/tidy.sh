@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs the curated clang-tidy checks (.clang-tidy) over the C++ sources of the release build
-# (src/, apps/, tests/), side by side on all cores; any finding fails. About 4 min on 2 cores,
-# so it is run before committing C++ changes rather than in CI (docs/reliability.md).
+# (src/, apps/, tests/), side by side on all cores; any finding fails. About 2.5 min on 2 cores;
+# .ci/run runs it over every source, and a FILE-REGEX checks the files a change touches.
 # Usage: scripts/tidy.sh [FILE-REGEX]   (default: every source of the three folders)
 set -euo pipefail
 cd "$(dirname "$0")/.."
