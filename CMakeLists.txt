@@ -51,6 +51,7 @@ add_custom_target(greenmps_version
 # The one core library: the app, every test and every benchmark link it.
 add_library(greenmps_core
   src/bench.cpp
+  src/case_checks.cpp
   src/case_loader.cpp
   src/case_writer.cpp
   src/checkpoint.cpp
