@@ -2,7 +2,9 @@
 // Loaded and validated by case_loader; every other module reads only this.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -79,6 +81,15 @@ struct TimeConfig {
   double step_min = 1.0e-7;             // smallest Δt "adapt" may use [s]
   double checkpoint_interval = 0.1;     // checkpoint every this much simulated time [s]; 0 = off
   double checkpoint_wall_interval = 600.0;  // and every this many wall seconds; 0 = off
+};
+
+/// Settling before t = 0 ([settle]): the particles advance under the case's own method with
+/// every fluid velocity damped, so that a run starts from the arrangement still water takes on
+/// the method's lattice rather than from the generated one (docs/case-format.md).
+struct SettleConfig {
+  static constexpr double kMaxTime = 1000.0;  // [s]: the upper end of time's range
+  double time = 0.0;                          // [s] of settling before t = 0; 0 = none
+  double damping_time = 0.2;  // τ [s]: each step multiplies fluid velocities by exp(−Δt/τ)
 };
 
 struct PhysicsConfig {
@@ -201,6 +212,7 @@ struct CaseConfig {
   ParticlesConfig particles;
   TimeConfig time;
   PhysicsConfig physics;
+  SettleConfig settle;
   MethodConfig method;
   DomainConfig domain;
   OutputConfig output;
@@ -210,6 +222,11 @@ struct CaseConfig {
   // The [green_water] table the fluids, bodies and probes were expanded from (recorded in
   // provenance.json for the report); absent for a generic case.
   std::optional<GreenWaterConfig> green_water;
+
+  /// Steps of settling before t = 0, each of time.step (settle.time rounded to a whole step).
+  long settleSteps() const {
+    return settle.time > 0.0 ? std::max(1L, std::lround(settle.time / time.step)) : 0L;
+  }
 
   /// Index of the body named `body_name` (its particles' body id), or −1 when there is none.
   int bodyIndex(const std::string& body_name) const {

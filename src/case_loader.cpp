@@ -180,6 +180,13 @@ void readPhysics(const TableReader& top, PhysicsConfig& p) {
   p.gravity_ramp = r.number("gravity_ramp", p.gravity_ramp, atLeast(0.0));
 }
 
+void readSettle(const TableReader& top, SettleConfig& s) {
+  const TableReader r = top.subTable("settle");
+  r.expectKeys({"time", "damping_time"});
+  s.time = r.number("time", s.time, in(0.0, SettleConfig::kMaxTime, "[]"));
+  s.damping_time = r.number("damping_time", s.damping_time, greaterThan(0.0));
+}
+
 void readMethod(const TableReader& top, MethodConfig& m) {
   const TableReader r = top.subTable("method");
   r.expectKeys(
@@ -384,8 +391,8 @@ std::vector<TableReader> generatedTables(const TableReader& generated, std::stri
 CaseConfig buildCase(const toml::table& root, const Origins& origins,
                      const std::vector<std::string>& deferred) {
   const TableReader top(&root, "", "the top level", origins);
-  top.expectKeys({"case", "particles", "time", "physics", "method", "domain", "output", "fluid",
-                  "body", "probe", "green_water"});
+  top.expectKeys({"case", "particles", "time", "physics", "settle", "method", "domain", "output",
+                  "fluid", "body", "probe", "green_water"});
   CaseConfig c;
   c.source_file = origins.file();
   readCaseTable(top, c);
@@ -394,6 +401,7 @@ CaseConfig buildCase(const toml::table& root, const Origins& origins,
   readParticles(top, c.particles, green_water ? greenWaterSpacing(*green_water) : 0.0);
   readTime(top, c.time);
   readPhysics(top, c.physics);
+  readSettle(top, c.settle);
   readMethod(top, c.method);
   readDomain(top, c.domain);
   readOutput(top, c.output);

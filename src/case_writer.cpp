@@ -153,6 +153,13 @@ std::string caseToToml(const CaseConfig& c) {
      << "kinematic_viscosity = " << num(c.physics.kinematic_viscosity) << "\n"
      << "gravity = " << point(c.physics.gravity) << "\n"
      << "gravity_ramp = " << num(c.physics.gravity_ramp) << "\n\n";
+  // Written only when on: a case without settling reads as it did before [settle] existed,
+  // so the run folders, checkpoints and study members of earlier versions stay the same case.
+  if (c.settle.time > 0.0) {
+    os << "[settle]\n"
+       << "time = " << num(c.settle.time) << "\n"
+       << "damping_time = " << num(c.settle.damping_time) << "\n\n";
+  }
   writeMethod(os, c.method);
   os << "[domain]\n";
   if (c.domain.has_bounds) {

@@ -91,7 +91,8 @@ ResourceEstimate estimateResources(const CaseConfig& config) {
   const double pad = (layers + 1.0) * l0;
   e.lattice_nodes = (hi[0] - lo[0] + 2.0 * pad) / l0 * ((hi[1] - lo[1] + 2.0 * pad) / l0);
   e.bytes = e.particles * kBytesPerParticle + e.lattice_nodes * kBytesPerLatticeNode;
-  e.steps = std::ceil(config.time.end / config.time.step - 1e-9);
+  e.steps = std::ceil(config.time.end / config.time.step - 1e-9) +
+            static_cast<double>(config.settleSteps());  // settling before t = 0 too
   e.seconds_per_thread = e.particles * e.steps / kParticleStepsPerThreadSecond;
   return e;
 }

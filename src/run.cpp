@@ -113,8 +113,14 @@ class RunLoop {
   void sample(double t);
   void snapshot(double t);
   void checkpoint(const char* why);
+  /// [settle]: the steps before t = 0, fluid velocities damped, then the clock set to 0;
+  /// false when the run must stop (summary_ says why).
+  bool settle();
   /// One step with its guards; false when the run must stop (summary_ says why).
   bool advance();
+  /// Removes the fluid particles outside the domain at t; false (the run failed) once more
+  /// than domain.max_outside_fraction of the fluid has gone.
+  bool removeLeavers(double t);
   /// The guards on the step just taken; false (and summary_ set) when the run must stop.
   bool guard(const StepInfo& info, double previous_speed);
   void keepSchedule(double dt);
@@ -162,13 +168,16 @@ class RunLoop {
   std::vector<Vec<2>> start_position_;
   Vec<2> lo_, hi_;
   double wall0_ = 0.0, last_progress_ = 0.0, last_checkpoint_wall_ = 0.0;
+  double steps_wall0_ = 0.0;  // wall time the steps from t = 0 (or the resume) began
+  long settled_steps_ = 0;    // steps of settling this call took
   double t_begin_ = 0.0;
   double checkpoint_time_ = -1.0;  // simulated time of the newest checkpoint; < 0: none yet
   double log_gap_from_ = -1.0;     // when log.txt's writes began to fail; < 0: they do not
   std::int64_t steps_begin_ = 0;
   int speed_jump_warnings_ = 0;
   bool tty_ = false;
-  std::string resume_note_;  // why the resume fell back to previous.bin, for log.txt
+  bool settle_stopped_ = false;  // the run stopped while settling, before t = 0
+  std::string resume_note_;      // why the resume fell back to previous.bin, for log.txt
 };
 
 RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
@@ -230,8 +239,8 @@ void RunLoop::buildOrRestore() {
   solver_.emplace(config_);
   if (resumed_)
     reinitialize(st_.solver_time, resumed_->list_origin, &resumed_->coarse);
-  else
-    solver_->initialize(p_, 0.0);
+  else  // a settling run starts before t = 0 (settle())
+    solver_->initialize(p_, -static_cast<double>(config_.settleSteps()) * tc_.step);
 }
 
 // restore() recomputes pnd and the free-surface flags; keep the checkpoint's (and, after a
@@ -377,7 +386,7 @@ RunSummary RunLoop::run() {
   g_signal.store(0);
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
-  wall0_ = last_progress_ = omp_get_wtime();
+  wall0_ = last_progress_ = steps_wall0_ = omp_get_wtime();
   last_checkpoint_wall_ = wall0_;
   t_begin_ = st_.time;
   steps_begin_ = st_.steps;
@@ -385,11 +394,11 @@ RunSummary RunLoop::run() {
   if (resumed_) checkpoint_time_ = st_.time;
   const double eps = 1e-9 * tc_.step;
   try {
-    if (!resumed_) {
+    if (!resumed_ && settle()) {  // a stop while settling leaves the loop below unrun
       sample(0.0);
       if (tc_.snapshot_interval > 0) snapshot(0.0);
     }
-    while (st_.time < tc_.end - eps) {
+    while (summary_.status == "completed" && st_.time < tc_.end - eps) {
       if (g_signal.load() != 0) {
         summary_.status = "interrupted";
         summary_.reason = "signal " + std::to_string(g_signal.load()) +
@@ -485,20 +494,87 @@ bool RunLoop::guard(const StepInfo& info, double previous_speed) {
            << tc_.courant_max << " (max speed " << info.max_speed << " m/s): " << describeFastest()
            << "\n";
   }
+  return removeLeavers(t);
+}
+
+bool RunLoop::removeLeavers(double t) {
   const std::size_t removed = removeOutside(p_, lo_, hi_, t, log_);
-  if (removed > 0) {
-    // Indices moved: the solver's wall mirrors and lists must be rebuilt, exactly as a
-    // resumed run rebuilds them from the compacted arrays.
-    reinitialize(solver_->time(), p_.position);
-    st_.removed_total += static_cast<std::int64_t>(removed);
-    if (static_cast<double>(st_.removed_total) >
-        config_.domain.max_outside_fraction * static_cast<double>(st_.initial_fluid)) {
-      fail(std::to_string(st_.removed_total) +
-           " fluid particles left the domain by t = " + std::to_string(t) +
-           " s, more than domain.max_outside_fraction (ids and positions in log.txt)");
+  if (removed == 0) return true;
+  // Indices moved: the solver's wall mirrors and lists must be rebuilt, exactly as a resumed
+  // run rebuilds them from the compacted arrays.
+  reinitialize(solver_->time(), p_.position);
+  st_.removed_total += static_cast<std::int64_t>(removed);
+  if (static_cast<double>(st_.removed_total) >
+      config_.domain.max_outside_fraction * static_cast<double>(st_.initial_fluid)) {
+    fail(std::to_string(st_.removed_total) +
+         " fluid particles left the domain by t = " + std::to_string(t) +
+         " s, more than domain.max_outside_fraction (ids and positions in log.txt)");
+    return false;
+  }
+  return true;
+}
+
+// Nothing is sampled or checkpointed while settling: every file's time axis starts at the
+// settled state, and a checkpoint must hold a time on that axis. A signal here stops the run
+// with no state to resume (a study then runs the member again).
+bool RunLoop::settle() {
+  const long steps = config_.settleSteps();
+  if (steps == 0) return true;
+  const double dt = tc_.step;
+  const double damping = std::exp(-dt / config_.settle.damping_time);
+  const double wall_start = omp_get_wtime();
+  long unconverged = 0;
+  for (long k = 1; k <= steps; ++k) {
+    const double t = -static_cast<double>(steps - k) * dt;  // at the end of this step
+    if (g_signal.load() != 0) {
+      summary_.status = "interrupted";
+      summary_.reason = "signal " + std::to_string(g_signal.load()) +
+                        " while settling, at t = " + format("%.4g", t - dt) +
+                        " s: the run had not started and left no checkpoint; run it again "
+                        "(--overwrite)";
+      settle_stopped_ = true;
       return false;
     }
+    start_position_.resize(static_cast<std::size_t>(st_.initial_total));
+    for (std::size_t i = 0; i < p_.size(); ++i)
+      start_position_[static_cast<std::size_t>(p_.id[i])] = p_.position[i];
+    const StepInfo info = solver_->step(p_, dt);
+    settled_steps_ = k;
+    parallelFor(p_.size(), [&](std::size_t i) {
+      if (p_.kind[i] == Kind::fluid) p_.velocity[i] *= damping;
+    });
+    if (!info.finite) {
+      fail("non-finite position, velocity or pressure while settling, at t = " + format("%.4g", t) +
+           " s: " + describeNonFinite<2>(p_, start_position_));
+      settle_stopped_ = true;
+      return false;
+    }
+    if (!info.ppe_converged) ++unconverged;
+    if (!removeLeavers(t)) {
+      settle_stopped_ = true;
+      return false;
+    }
+    const double now = omp_get_wtime();
+    if (options_.progress && now - last_progress_ > (tty_ ? 0.5 : 10.0)) {
+      last_progress_ = now;
+      const double eta =
+          static_cast<double>(steps - k) / static_cast<double>(k) * (now - wall_start);
+      std::fprintf(stderr, "%ssettling: t = %.4f s (to 0)  ETA %s%s", tty_ ? "\r" : "", t,
+                   formatDuration(eta).c_str(), tty_ ? "   " : "\n");
+      std::fflush(stderr);
+    }
   }
+  solver_->setTime(0.0);
+  steps_wall0_ = omp_get_wtime();
+  const std::size_t fastest = fastestFluid<2>(p_);
+  const double speed = fastest < p_.size() ? p_.velocity[fastest].norm() : 0.0;
+  log_ << "# settled for " << static_cast<double>(steps) * dt << " s before t = 0 (" << steps
+       << " steps, fluid velocities damped by exp(-dt/" << config_.settle.damping_time
+       << " s) each) in " << omp_get_wtime() - wall_start
+       << " s wall: largest fluid speed at t = 0 " << speed << " m/s";
+  if (unconverged > 0) log_ << "; the PPE did not converge in " << unconverged << " of the steps";
+  log_ << "\n";
+  flushLog();
   return true;
 }
 
@@ -516,8 +592,8 @@ void RunLoop::keepSchedule(double dt) {
 void RunLoop::progress(double now) {
   last_progress_ = now;
   const double t = st_.time;
-  const double rate = static_cast<double>(st_.steps - steps_begin_) / (now - wall0_);
-  const double eta = (tc_.end - t) / (t - t_begin_) * (now - wall0_);
+  const double rate = static_cast<double>(st_.steps - steps_begin_) / (now - steps_wall0_);
+  const double eta = (tc_.end - t) / (t - t_begin_) * (now - steps_wall0_);
   std::fprintf(stderr, "%st = %.4f / %.4f s  %6.1f steps/s  %.2f M particle-steps/s  ETA %s%s",
                tty_ ? "\r" : "", t, tc_.end, rate, rate * static_cast<double>(p_.size()) * 1e-6,
                formatDuration(eta).c_str(), tty_ ? "   " : "\n");
@@ -538,6 +614,8 @@ void RunLoop::finish(double wall) {
     } catch (const std::exception& e) {
       log_ << "# the failure snapshot could not be written: " << e.what() << "\n";
     }
+  } else if (summary_.status == "interrupted" && settle_stopped_) {
+    log_ << "# run interrupted: " << summary_.reason << "\n";
   } else if (summary_.status == "interrupted") {
     log_ << "# run interrupted: " << summary_.reason
          << "; the state is in checkpoint/state.bin: continue with greenmps run --resume\n";
@@ -549,11 +627,13 @@ void RunLoop::finish(double wall) {
        << " pnd+surface " << pt.pnd_surface << " assembly " << pt.assembly << " solve " << pt.solve
        << " correction " << pt.correction << "\n";
   log_ << "# neighbour lists built " << solver_->neighbours().builds() << " times in "
-       << st_.steps - steps_begin_ << " steps\n";
+       << st_.steps - steps_begin_ + settled_steps_ << " steps"
+       << (settled_steps_ > 0 ? " (" + std::to_string(settled_steps_) + " of them settling)" : "")
+       << "\n";
   log_ << "# fluid particles removed outside the domain: " << st_.removed_total << "\n";
   flushLog();
 
-  const auto steps_run = st_.steps - steps_begin_;
+  const auto steps_run = st_.steps - steps_begin_ + settled_steps_;  // settling's steps too
   summary_.steps = static_cast<long>(st_.steps);
   summary_.simulated_time = st_.time;
   summary_.wall_seconds = wall;

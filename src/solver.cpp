@@ -68,6 +68,8 @@ MpsSolver<Dim>::MpsSolver(const CaseConfig& config)
                  config.method.ppe_coarse_reuse) {
   for (int d = 0; d < std::min(Dim, 2); ++d) gravity_[d] = config.physics.gravity[d];
   gravity_ramp_ = config.physics.gravity_ramp;
+  // A settling run starts at t = −(settle steps) Δt; gravity's ramp starts with it.
+  ramp_origin_ = -static_cast<double>(config.settleSteps()) * config.time.step;
 }
 
 template <int Dim>
@@ -234,8 +236,9 @@ void MpsSolver<Dim>::measure(const Particles<Dim>& p, StepInfo& info) const {
 
 template <int Dim>
 void MpsSolver<Dim>::predict(Particles<Dim>& p, double dt) {
-  // Optional smooth start of gravity, evaluated mid-step: g (1 − cos(π t/T)) / 2.
-  const double t_mid = time_ + 0.5 * dt;
+  // Optional smooth start of gravity, evaluated mid-step: g (1 − cos(π t/T)) / 2, with t from
+  // the start of the simulation (of settling, when there is any).
+  const double t_mid = time_ - ramp_origin_ + 0.5 * dt;
   const double ramp = (gravity_ramp_ > 0.0 && t_mid < gravity_ramp_)
                           ? 0.5 * (1.0 - std::cos(M_PI * t_mid / gravity_ramp_))
                           : 1.0;

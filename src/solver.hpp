@@ -61,6 +61,8 @@ class MpsSolver {
   /// The kept coarse operator of the two-level preconditioner (age 0 when none).
   CoarseOperatorState coarseState() const;
   double time() const { return time_; }
+  /// Sets the clock without touching the particles: the end of settling is t = 0 exactly.
+  void setTime(double time) { time_ = time; }
 
   /// Advances p by dt, following the numbered algorithm of docs/algorithm.md.
   StepInfo step(Particles<Dim>& p, double dt);
@@ -116,6 +118,7 @@ class MpsSolver {
   double dt_ = 0.0;
   double time_ = 0.0;  // simulated time at the start of the next step
   double gravity_ramp_ = 0.0;
+  double ramp_origin_ = 0.0;  // when gravity's ramp starts: −settle time, else 0 [s]
 
   NeighborList<Dim> nl_;
   std::vector<double> pnd_start_;

@@ -87,6 +87,13 @@ add_test(NAME check_set_generated_probe
                  --set probe.pressure_c0.radius=3 --out ${VAL}/check/set-generated-probe)
 set_tests_properties(check_set_generated_probe PROPERTIES LABELS validation
                      PASS_REGULAR_EXPRESSION "probes \\(5\\): wall_a0, deck_b0, pressure_c0, wave_wp0, volume_r0")
+# check says how long a case settles before t = 0, in steps, and counts them in its estimate
+# (30 000 settling + 10 000 run steps of 4 443 particles = 1.78e+08 particle-steps).
+add_test(NAME check_settle
+         COMMAND greenmps check ${CMAKE_SOURCE_DIR}/cases/hydrostatic.toml --set settle.time=6
+                 --out ${VAL}/check/settle)
+set_tests_properties(check_settle PROPERTIES LABELS validation
+                     PASS_REGULAR_EXPRESSION "settle: 6 s before t = 0 \\(30000 steps of dt, velocities damped, tau = 0.2 s\\).*1.78e\\+08 particle-steps")
 add_test(NAME check_set_unknown_generated_probe
          COMMAND greenmps check ${CMAKE_SOURCE_DIR}/cases/green-water/c4-none.toml
                  --set probe.c0.radius=3 --out ${VAL}/check/set-unknown-generated-probe)
@@ -117,16 +124,24 @@ add_test(NAME validate_dam_break
 set_tests_properties(run_dam_break PROPERTIES FIXTURES_SETUP dam_break LABELS validation TIMEOUT 900 PROCESSORS 2)
 set_tests_properties(validate_dam_break PROPERTIES FIXTURES_REQUIRED dam_break LABELS validation)
 
-# Same case, 1 and 2 threads: byte-identical series.
+# Same case, 1 and 2 threads: byte-identical series (the hydrostatic case with a short
+# settling before t = 0).
 add_test(NAME determinism_hydrostatic
          COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/determinism.py $<TARGET_FILE:greenmps>
                  ${CMAKE_SOURCE_DIR}/cases/hydrostatic.toml ${VAL}/determinism-hydrostatic
-                 --set time.end=0.05 --set time.snapshot_interval=0)
+                 --set time.end=0.05 --set time.snapshot_interval=0 --set settle.time=0.02)
 add_test(NAME determinism_dam_break
          COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/determinism.py $<TARGET_FILE:greenmps>
                  ${CMAKE_SOURCE_DIR}/cases/dam-break.toml ${VAL}/determinism-dam-break
                  --set time.end=0.08 --set time.snapshot_interval=0)
 set_tests_properties(determinism_hydrostatic determinism_dam_break PROPERTIES LABELS validation TIMEOUT 600 PROCESSORS 2)
+
+# [settle] against its closed form: a blob translating without gravity keeps its mean velocity
+# u0 exp(-N dt/tau) and displacement to rounding (the forces between particles cancel in pairs).
+add_test(NAME settle_translation
+         COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/settle.py $<TARGET_FILE:greenmps>
+                 ${VAL}/settle-translation)
+set_tests_properties(settle_translation PROPERTIES LABELS validation TIMEOUT 120)
 
 # --- Reliability (docs/reliability.md) ------------------------------------------------------
 set(REL ${CMAKE_CURRENT_BINARY_DIR}/reliability)
@@ -139,13 +154,14 @@ add_test(NAME bad_cases
                  ${CMAKE_CURRENT_SOURCE_DIR}/bad-cases ${REL}/bad-cases)
 set_tests_properties(bad_cases PROPERTIES LABELS "unit;reliability" TIMEOUT 300)
 # Checkpoint + SIGTERM / kill -9 + --resume: series, snapshots and final state byte-identical
-# to an uninterrupted run. Hydrostatic inside its gravity ramp (the solver's own time), and
-# the dam break with Courant-adapted dt (the last speed).
+# to an uninterrupted run. Hydrostatic inside its gravity ramp (the solver's own time; the
+# ramp begins with a short settling before t = 0 and goes on after it), and the dam break
+# with Courant-adapted dt (the last speed).
 add_test(NAME resume_hydrostatic
          COMMAND ${SYSTEM_PYTHON} -B ${REL_SCRIPTS}/resume.py $<TARGET_FILE:greenmps>
                  ${CMAKE_SOURCE_DIR}/cases/hydrostatic.toml ${REL}/resume-hydrostatic
                  --set time.end=0.12 --set time.checkpoint_interval=0.04
-                 --set time.snapshot_interval=0.02)
+                 --set time.snapshot_interval=0.02 --set settle.time=0.03)
 add_test(NAME resume_dam_break_adapt
          COMMAND ${SYSTEM_PYTHON} -B ${REL_SCRIPTS}/resume.py $<TARGET_FILE:greenmps>
                  ${CMAKE_SOURCE_DIR}/cases/dam-break.toml ${REL}/resume-dam-break

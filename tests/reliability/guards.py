@@ -10,7 +10,10 @@ Short dam-break runs into WORKDIR, one per fault:
   blowup     the unstable "difference" gradient without collisions (docs/algorithm.md): the
              one-step speed jump that starts it is logged with the particle, its pressure,
              compression and nearest neighbour, and the run is stopped by the domain guard;
-  sigint     SIGINT: exit 130, status "interrupted", a checkpoint to resume from.
+  sigint     SIGINT: exit 130, status "interrupted", a checkpoint to resume from;
+  settling   the same faults before t = 0 ([settle]): a non-finite state stops the run as
+             failed, a SIGINT as interrupted with no checkpoint and no series rows (nothing
+             on the run's time axis yet), and --resume is then refused.
 A failed run must exit 3, record status "failed" and the reason in provenance.json, say
 what happened in log.txt, keep its series rows, and write a snapshot of the failed state
 listed in vtk/particles.pvd.
@@ -25,6 +28,12 @@ import signal
 import subprocess
 import sys
 import time
+
+
+def series_rows(out):
+    """Rows of a run's series/front.csv below its header line."""
+    with open(os.path.join(out, "series", "front.csv")) as f:
+        return sum(1 for _ in f) - 1
 
 
 def main():
@@ -52,17 +61,16 @@ def main():
             failures.append(f"{name}: exit {r.returncode}, expected {expect_rc}")
         return out, prov, log
 
-    def check_failed(name, out, prov, log, reason_regex, log_regex):
+    def check_failed(name, out, prov, log, reason_regex, log_regex, rows_kept=True):
         if prov["status"] != "failed":
             failures.append(f"{name}: status {prov['status']}")
         if not re.search(reason_regex, prov["reason"]):
             failures.append(f"{name}: reason does not match /{reason_regex}/")
         if not re.search(log_regex, log) or "# run failed: " not in log:
             failures.append(f"{name}: log.txt lacks /{log_regex}/ or '# run failed'")
-        with open(os.path.join(out, "series", "front.csv")) as f:
-            rows = sum(1 for _ in f) - 1
-        if rows < 1:
-            failures.append(f"{name}: no series rows kept")
+        # Before t = 0 (settling) there is no row to keep, and none may be written.
+        if (series_rows(out) >= 1) != rows_kept:
+            failures.append(f"{name}: {series_rows(out)} series rows")
         m = re.search(r"# snapshot of the failed state: (vtk/\S+\.vtu)", log)
         with open(os.path.join(out, "vtk", "particles.pvd")) as f:
             pvd = f.read()
@@ -120,6 +128,44 @@ def main():
         failures.append("sigint: expected exit 130 and status interrupted")
     if not os.path.exists(os.path.join(out, "checkpoint", "state.bin")):
         failures.append("sigint: no checkpoint written at the signal")
+
+    # Before t = 0: settling stops on the same faults, and says it was settling.
+    out, prov, log = run("settle_overflow", "physics.gravity=[0.0, -1e306]", "settle.time=0.01",
+                         expect_rc=3)
+    check_failed("settle_overflow", out, prov, log, r"^non-finite .* while settling, at t = ",
+                 r"# run failed: non-finite .* while settling", rows_kept=False)
+    out = os.path.join(work, "settle_sigint")
+    proc = subprocess.Popen([exe, "run", case, "--out", out, "--threads", "1",
+                             "--set", "settle.time=5"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    log_path = os.path.join(out, "log.txt")
+    deadline = time.time() + 60
+    while not os.path.exists(log_path) and time.time() < deadline:
+        time.sleep(0.02)
+    time.sleep(1.0)  # well inside the 5 s of settling (25 000 steps)
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=120)
+    with open(os.path.join(out, "provenance.json")) as f:
+        prov = json.load(f)
+    with open(log_path) as f:
+        log = f.read()
+    print(f"settle_sigint: exit {proc.returncode}, status {prov['status']}: {prov['reason']}")
+    if proc.returncode != 130 or prov["status"] != "interrupted":
+        failures.append("settle_sigint: expected exit 130 and status interrupted")
+    if not re.search(r"^signal 2 while settling, at t = -\S+ s: the run had not started",
+                     prov["reason"]) or "# run interrupted: signal 2 while settling" not in log \
+            or "--resume" in log.split("# run interrupted")[-1].split("\n")[0]:
+        failures.append("settle_sigint: reason or log line: " + prov["reason"])
+    if os.path.exists(os.path.join(out, "checkpoint", "state.bin")):
+        failures.append("settle_sigint: a checkpoint was written before t = 0")
+    if series_rows(out) != 0:
+        failures.append("settle_sigint: series rows written before t = 0")
+    r = subprocess.run([exe, "run", case, "--out", out, "--threads", "1", "--set",
+                        "settle.time=5", "--resume"], stdout=subprocess.PIPE,
+                       stderr=subprocess.PIPE, text=True, timeout=60)
+    print(f"settle_sigint --resume: exit {r.returncode}: {r.stderr.strip()[:200]}")
+    if r.returncode != 2:
+        failures.append(f"settle_sigint: --resume exited {r.returncode}, expected 2")
 
     for f in failures:
         print("FAIL", f)

@@ -776,6 +776,8 @@ void expectEqualCases(const CaseConfig& a, const CaseConfig& b) {
   EXPECT_EQ(a.physics.density, b.physics.density);
   EXPECT_EQ(a.physics.kinematic_viscosity, b.physics.kinematic_viscosity);
   EXPECT_EQ(a.physics.gravity, b.physics.gravity);
+  EXPECT_EQ(a.settle.time, b.settle.time);
+  EXPECT_EQ(a.settle.damping_time, b.settle.damping_time);
   const MethodConfig& m = a.method;
   const MethodConfig& n = b.method;
   EXPECT_EQ(m.re_small, n.re_small);
@@ -874,6 +876,29 @@ TEST(CaseLoader, CaseToTomlWritesDefaults) {
   }
   EXPECT_EQ(text.find("[domain]\nmin"), std::string::npos);  // no bounds were given
   expectEqualCases(c, loadCaseFromString(text, "as-run.toml"));
+}
+
+// [settle] is off by default and then absent from the case as run (so that the cases of earlier
+// versions read as the same case); when on, it is written and read back, and its time becomes
+// whole steps of time.step.
+TEST(CaseLoader, SettleIsWrittenOnlyWhenOnAndCountsWholeSteps) {
+  const CaseConfig off = loadCaseFromString(kMinimal, "min.toml");
+  EXPECT_EQ(off.settle.time, 0.0);
+  EXPECT_EQ(off.settleSteps(), 0);
+  EXPECT_EQ(caseToToml(off).find("[settle]"), std::string::npos);
+
+  const CaseConfig on =
+      loadCaseFromString(kMinimal, "min.toml", {"settle.time=0.00104", "settle.damping_time=0.3"});
+  EXPECT_EQ(on.settle.damping_time, 0.3);
+  // At the minimal case's step of 1e-4 s: 10.4 steps are 10, 10.6 are 11.
+  EXPECT_EQ(on.settleSteps(), 10);
+  EXPECT_EQ(loadCaseFromString(kMinimal, "min.toml", {"settle.time=0.00106"}).settleSteps(), 11);
+  const std::string text = caseToToml(on);
+  EXPECT_NE(text.find("[settle]\ntime = 0.00104\ndamping_time = 0.3\n"), std::string::npos) << text;
+  expectEqualCases(on, loadCaseFromString(text, "as-run.toml"));
+
+  // A settling shorter than half a step still takes one.
+  EXPECT_EQ(loadCaseFromString(kMinimal, "min.toml", {"settle.time=1e-12"}).settleSteps(), 1);
 }
 
 }  // namespace
