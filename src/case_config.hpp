@@ -88,6 +88,7 @@ struct TimeConfig {
 /// the method's lattice rather than from the generated one (docs/case-format.md).
 struct SettleConfig {
   static constexpr double kMaxTime = 1000.0;  // [s]: the upper end of time's range
+  static constexpr double kMaxSteps = 1e12;   // the most steps settling may take
   double time = 0.0;                          // [s] of settling before t = 0; 0 = none
   double damping_time = 0.2;  // τ [s]: each step multiplies fluid velocities by exp(−Δt/τ)
 };

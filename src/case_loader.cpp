@@ -180,10 +180,18 @@ void readPhysics(const TableReader& top, PhysicsConfig& p) {
   p.gravity_ramp = r.number("gravity_ramp", p.gravity_ramp, atLeast(0.0));
 }
 
-void readSettle(const TableReader& top, SettleConfig& s) {
+/// [settle], after [time]: its time becomes whole steps of time.step, which a long must hold.
+void readSettle(const TableReader& top, SettleConfig& s, double step) {
   const TableReader r = top.subTable("settle");
   r.expectKeys({"time", "damping_time"});
   s.time = r.number("time", s.time, in(0.0, SettleConfig::kMaxTime, "[]"));
+  if (s.time / step > SettleConfig::kMaxSteps) {
+    char what[96];
+    std::snprintf(what, sizeof what, " = %g s is %.3g steps of time.step = %g s", s.time,
+                  s.time / step, step);
+    r.fail("time", r.path("time") + what +
+                       ", more than any run can take: a longer time.step or a shorter settling");
+  }
   s.damping_time = r.number("damping_time", s.damping_time, greaterThan(0.0));
 }
 
@@ -401,7 +409,7 @@ CaseConfig buildCase(const toml::table& root, const Origins& origins,
   readParticles(top, c.particles, green_water ? greenWaterSpacing(*green_water) : 0.0);
   readTime(top, c.time);
   readPhysics(top, c.physics);
-  readSettle(top, c.settle);
+  readSettle(top, c.settle, c.time.step);
   readMethod(top, c.method);
   readDomain(top, c.domain);
   readOutput(top, c.output);

@@ -118,6 +118,8 @@ class RunLoop {
   bool settle();
   /// One step with its guards; false when the run must stop (summary_ says why).
   bool advance();
+  /// The positions at the start of a step, by particle id, for a non-finite state's diagnosis.
+  void keepStartPositions();
   /// Removes the fluid particles outside the domain at t; false (the run failed) once more
   /// than domain.max_outside_fraction of the fluid has gone.
   bool removeLeavers(double t);
@@ -176,8 +178,8 @@ class RunLoop {
   std::int64_t steps_begin_ = 0;
   int speed_jump_warnings_ = 0;
   bool tty_ = false;
-  bool settle_stopped_ = false;  // the run stopped while settling, before t = 0
-  std::string resume_note_;      // why the resume fell back to previous.bin, for log.txt
+  bool settling_ = false;    // in settle(), and after a stop there: no time on the run's axis
+  std::string resume_note_;  // why the resume fell back to previous.bin, for log.txt
 };
 
 RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
@@ -397,6 +399,10 @@ RunSummary RunLoop::run() {
     if (!resumed_ && settle()) {  // a stop while settling leaves the loop below unrun
       sample(0.0);
       if (tc_.snapshot_interval > 0) snapshot(0.0);
+      // The settled state is the run's start: kept, so that a kill before the first scheduled
+      // checkpoint does not lose the settling.
+      if (settled_steps_ > 0 && (tc_.checkpoint_interval > 0 || tc_.checkpoint_wall_interval > 0))
+        checkpoint("settled");
     }
     while (summary_.status == "completed" && st_.time < tc_.end - eps) {
       if (g_signal.load() != 0) {
@@ -411,7 +417,8 @@ RunSummary RunLoop::run() {
   } catch (const std::exception& e) {
     // Not the flow's failure but the machine's (a full disk, an unwritable file): the state
     // of the last checkpoint is whole, and a resume once the cause is fixed loses nothing.
-    fail(std::string("error at t = ") + std::to_string(st_.time) + " s: " + e.what() +
+    fail(std::string("error ") + (settling_ ? "while settling, " : "") +
+         "at t = " + std::to_string(settling_ ? solver_->time() : st_.time) + " s: " + e.what() +
          (checkpoint_time_ >= 0.0
               ? "; the checkpoint at t = " + std::to_string(checkpoint_time_) +
                     " s is kept: once the cause is fixed (e.g. space freed), greenmps run "
@@ -431,9 +438,7 @@ bool RunLoop::advance() {
   if (adapt_ && st_.last_speed > 0.0)
     dt = std::max(tc_.step_min, std::min(tc_.step, tc_.courant_max * l0_ / st_.last_speed));
   dt = std::min(dt, tc_.end - st_.time);
-  start_position_.resize(static_cast<std::size_t>(st_.initial_total));  // by id: the step
-  for (std::size_t i = 0; i < p_.size(); ++i)                           // may reorder
-    start_position_[static_cast<std::size_t>(p_.id[i])] = p_.position[i];
+  keepStartPositions();
   const StepInfo info = solver_->step(p_, dt);
   ++st_.steps;
   double& t = st_.time;
@@ -497,6 +502,12 @@ bool RunLoop::guard(const StepInfo& info, double previous_speed) {
   return removeLeavers(t);
 }
 
+void RunLoop::keepStartPositions() {
+  start_position_.resize(static_cast<std::size_t>(st_.initial_total));  // by id: the step
+  for (std::size_t i = 0; i < p_.size(); ++i)                           // may reorder
+    start_position_[static_cast<std::size_t>(p_.id[i])] = p_.position[i];
+}
+
 bool RunLoop::removeLeavers(double t) {
   const std::size_t removed = removeOutside(p_, lo_, hi_, t, log_);
   if (removed == 0) return true;
@@ -524,6 +535,7 @@ bool RunLoop::settle() {
   const double damping = std::exp(-dt / config_.settle.damping_time);
   const double wall_start = omp_get_wtime();
   long unconverged = 0;
+  settling_ = true;
   for (long k = 1; k <= steps; ++k) {
     const double t = -static_cast<double>(steps - k) * dt;  // at the end of this step
     if (g_signal.load() != 0) {
@@ -532,12 +544,9 @@ bool RunLoop::settle() {
                         " while settling, at t = " + format("%.4g", t - dt) +
                         " s: the run had not started and left no checkpoint; run it again "
                         "(--overwrite)";
-      settle_stopped_ = true;
       return false;
     }
-    start_position_.resize(static_cast<std::size_t>(st_.initial_total));
-    for (std::size_t i = 0; i < p_.size(); ++i)
-      start_position_[static_cast<std::size_t>(p_.id[i])] = p_.position[i];
+    keepStartPositions();
     const StepInfo info = solver_->step(p_, dt);
     settled_steps_ = k;
     parallelFor(p_.size(), [&](std::size_t i) {
@@ -546,12 +555,18 @@ bool RunLoop::settle() {
     if (!info.finite) {
       fail("non-finite position, velocity or pressure while settling, at t = " + format("%.4g", t) +
            " s: " + describeNonFinite<2>(p_, start_position_));
-      settle_stopped_ = true;
       return false;
     }
     if (!info.ppe_converged) ++unconverged;
+    st_.ppe_failures = info.ppe_converged ? 0 : st_.ppe_failures + 1;
+    if (config_.method.ppe_max_failures > 0 &&
+        st_.ppe_failures >= config_.method.ppe_max_failures) {
+      fail("the PPE did not converge for " + std::to_string(st_.ppe_failures) +
+           " consecutive steps (method.ppe_max_failures) while settling, last at t = " +
+           format("%.4g", t) + " s, relative residual " + format("%.3g", info.ppe_residual));
+      return false;
+    }
     if (!removeLeavers(t)) {
-      settle_stopped_ = true;
       return false;
     }
     const double now = omp_get_wtime();
@@ -565,6 +580,7 @@ bool RunLoop::settle() {
     }
   }
   solver_->setTime(0.0);
+  settling_ = false;
   steps_wall0_ = omp_get_wtime();
   const std::size_t fastest = fastestFluid<2>(p_);
   const double speed = fastest < p_.size() ? p_.velocity[fastest].norm() : 0.0;
@@ -605,7 +621,8 @@ void RunLoop::finish(double wall) {
     log_ << "# run failed: " << summary_.reason << "\n";
     try {
       if (config_.output.vtk) {
-        snapshot(st_.time);  // the state at the moment the run stopped
+        // the state at the moment the run stopped (before t = 0 when it was settling)
+        snapshot(settling_ ? solver_->time() : st_.time);
         log_ << "# snapshot of the failed state: vtk/particles_"
              << format("%06.0f", static_cast<double>(st_.snapshot_index - 1)) << ".vtu\n";
       } else {
@@ -614,7 +631,7 @@ void RunLoop::finish(double wall) {
     } catch (const std::exception& e) {
       log_ << "# the failure snapshot could not be written: " << e.what() << "\n";
     }
-  } else if (summary_.status == "interrupted" && settle_stopped_) {
+  } else if (summary_.status == "interrupted" && settling_) {
     log_ << "# run interrupted: " << summary_.reason << "\n";
   } else if (summary_.status == "interrupted") {
     log_ << "# run interrupted: " << summary_.reason

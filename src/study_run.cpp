@@ -424,9 +424,13 @@ void Scheduler::recordEnd(std::size_t i, int code) {
     states_[i] = MemberState::complete;
     std::fprintf(stderr, "%sstudy: %s complete\n", cr(), m.name.c_str());
   } else if (st == "interrupted" || code == 130) {
+    // A member stopped while settling before t = 0 ([settle]) has no checkpoint: it is run
+    // again at the next call.
     ++interrupted_;
-    states_[i] = MemberState::resumable;
-    std::fprintf(stderr, "%sstudy: %s interrupted (resumable)\n", cr(), m.name.c_str());
+    const bool resumable = hasCheckpoint(memberFolder(study_, m) / "checkpoint");
+    states_[i] = resumable ? MemberState::resumable : MemberState::missing;
+    std::fprintf(stderr, "%sstudy: %s interrupted (%s at the next call)\n", cr(), m.name.c_str(),
+                 resumable ? "resumed" : "run again");
   } else if ((st != "failed" && code > 128) || (st == "running" && code != 0)) {
     // Stopped, not failed: killed by a signal before its own handler could record it (a
     // SIGTERM while it was still building its particles, the kernel's OOM killer), or ended

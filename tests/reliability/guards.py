@@ -134,6 +134,10 @@ def main():
                          expect_rc=3)
     check_failed("settle_overflow", out, prov, log, r"^non-finite .* while settling, at t = ",
                  r"# run failed: non-finite .* while settling", rows_kept=False)
+    with open(os.path.join(out, "vtk", "particles.pvd")) as f:
+        times = [float(t) for t in re.findall(r'timestep="([^"]+)"', f.read())]
+    if not times or times[-1] >= 0:  # the failed state is before t = 0, not the run's start
+        failures.append(f"settle_overflow: failure snapshot at t = {times}")
     out = os.path.join(work, "settle_sigint")
     proc = subprocess.Popen([exe, "run", case, "--out", out, "--threads", "1",
                              "--set", "settle.time=5"],
