@@ -84,6 +84,11 @@ int runReport(const std::vector<std::string>& dirs, const std::string& out);
 /// A member's run folder: <output>/<member name>.
 std::filesystem::path memberFolder(const Study& study, const StudyMember& member);
 
+/// The share of a member's steps done once its log has reached simulated time `logged`: the
+/// settling before t = 0 ([settle]) counts as done once the log has a step line (t > 0), and
+/// is unknown, so 0, before.
+double doneFraction(const CaseConfig& config, double logged);
+
 /// The "status" of a run folder's provenance.json ("" when absent or unreadable), and its
 /// "reason" into `reason` when given.
 std::string runStatus(const std::filesystem::path& dir, std::string* reason = nullptr);

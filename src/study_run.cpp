@@ -36,6 +36,13 @@ namespace greenmps {
 
 namespace fs = std::filesystem;
 
+double doneFraction(const CaseConfig& config, double logged) {
+  const double settle = static_cast<double>(config.settleSteps()) * config.time.step;
+  const double total = settle + config.time.end;
+  if (total <= 0.0 || logged <= 0.0) return 0.0;
+  return std::min(1.0, (settle + logged) / total);
+}
+
 namespace {
 
 std::atomic<int> g_study_signal{0};
@@ -283,10 +290,8 @@ class Scheduler {
   const char* cr() const { return tty_ ? "\r\033[K" : ""; }
   fs::path logOf(const StudyMember& m) const { return study_.output / "logs" / (m.name + ".txt"); }
   double loggedFraction(std::size_t i) const {
-    const double end = configs_[i].time.end;
-    return end > 0 ? std::min(1.0,
-                              loggedTime(memberFolder(study_, study_.members[i]) / "log.txt") / end)
-                   : 0.0;
+    return doneFraction(configs_[i],
+                        loggedTime(memberFolder(study_, study_.members[i]) / "log.txt"));
   }
   void launchWhileRoom();
   void reap();

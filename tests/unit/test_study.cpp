@@ -22,6 +22,22 @@ Study parse(const std::string& body) {
                              ".");
 }
 
+// The progress line's share of a member done: simulated time over the end, with a settling
+// before t = 0 counted as done once the log has a step line (hand values: 6 s of settling
+// and 0.5 s of a 2 s run are 6.5 of 8 s).
+TEST(Study, DoneFractionCountsTheSettlingOnceTheRunHasStarted) {
+  CaseConfig c;
+  c.time.step = 1e-3;
+  c.time.end = 2.0;
+  EXPECT_EQ(doneFraction(c, 0.0), 0.0);
+  EXPECT_DOUBLE_EQ(doneFraction(c, 0.5), 0.25);
+  EXPECT_EQ(doneFraction(c, 3.0), 1.0);
+  c.settle.time = 6.0;
+  EXPECT_EQ(doneFraction(c, 0.0), 0.0);  // settling, or not started: not known
+  EXPECT_DOUBLE_EQ(doneFraction(c, 0.5), 6.5 / 8.0);
+  EXPECT_EQ(doneFraction(c, 2.0), 1.0);
+}
+
 TEST(Study, ProductFirstAxisSlowestWithLabelsAndOverridesInOrder) {
   const Study s = parse(R"(set = ["time.end=0.5"]
 [[matrix]]
