@@ -175,8 +175,7 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
   }
   if (config.settleSteps() > 0)
     std::printf("settle: %.4g s before t = 0 (%ld steps of dt, velocities damped, tau = %.4g s)\n",
-                static_cast<double>(config.settleSteps()) * config.time.step, config.settleSteps(),
-                config.settle.damping_time);
+                config.settleTime(), config.settleSteps(), config.settle.damping_time);
   // The names, which --set addresses (probe.NAME.KEY=VALUE), the generated ones included.
   auto names = [](const char* what, const auto& elements) {
     std::string list;

@@ -228,6 +228,8 @@ struct CaseConfig {
   long settleSteps() const {
     return settle.time > 0.0 ? std::max(1L, std::lround(settle.time / time.step)) : 0L;
   }
+  /// The simulated time of those steps [s]: the run's solver starts at −settleTime().
+  double settleTime() const { return static_cast<double>(settleSteps()) * time.step; }
 
   /// Index of the body named `body_name` (its particles' body id), or −1 when there is none.
   int bodyIndex(const std::string& body_name) const {

@@ -118,6 +118,11 @@ class RunLoop {
   bool settle();
   /// One step with its guards; false when the run must stop (summary_ says why).
   bool advance();
+  /// Fails the run on a non-finite state `at` ("at t = … s (step N)"), naming the particle.
+  void failNonFinite(const std::string& at);
+  /// Counts a step's PPE failure; true (the run failed) at method.ppe_max_failures in a row,
+  /// the last `last` ("at t = … s, step N").
+  bool tooManyPpeFailures(const StepInfo& info, const std::string& last);
   /// The positions at the start of a step, by particle id, for a non-finite state's diagnosis.
   void keepStartPositions();
   /// Removes the fluid particles outside the domain at t; false (the run failed) once more
@@ -242,7 +247,7 @@ void RunLoop::buildOrRestore() {
   if (resumed_)
     reinitialize(st_.solver_time, resumed_->list_origin, &resumed_->coarse);
   else  // a settling run starts before t = 0 (settle())
-    solver_->initialize(p_, -static_cast<double>(config_.settleSteps()) * tc_.step);
+    solver_->initialize(p_, -config_.settleTime());
 }
 
 // restore() recomputes pnd and the free-surface flags; keep the checkpoint's (and, after a
@@ -466,19 +471,12 @@ bool RunLoop::guard(const StepInfo& info, double previous_speed) {
     log_ << "# warning: t=" << t << " s step " << st_.steps << ": PPE did not converge in "
          << info.ppe_iterations << " iterations (relative residual " << info.ppe_residual << ")\n";
   if (!info.finite) {
-    fail("non-finite position, velocity or pressure at t = " + std::to_string(t) + " s (step " +
-         std::to_string(st_.steps) + "): " + describeNonFinite<2>(p_, start_position_));
+    failNonFinite("at t = " + std::to_string(t) + " s (step " + std::to_string(st_.steps) + ")");
     return false;
   }
-  st_.ppe_failures = info.ppe_converged ? 0 : st_.ppe_failures + 1;
-  if (!info.ppe_converged && config_.method.ppe_max_failures > 0 &&
-      st_.ppe_failures >= config_.method.ppe_max_failures) {
-    fail("the PPE did not converge for " + std::to_string(st_.ppe_failures) +
-         " consecutive steps (method.ppe_max_failures), last at t = " + std::to_string(t) +
-         " s, step " + std::to_string(st_.steps) + ", relative residual " +
-         format("%.3g", info.ppe_residual));
+  if (tooManyPpeFailures(info,
+                         "at t = " + std::to_string(t) + " s, step " + std::to_string(st_.steps)))
     return false;
-  }
   // A one-step jump of the largest speed is how a blow-up starts (a pair pressed together,
   // a pressure spike, a particle thrown): say which particle and its surroundings, while
   // the run may still recover or before the guards below stop it.
@@ -500,6 +498,22 @@ bool RunLoop::guard(const StepInfo& info, double previous_speed) {
            << "\n";
   }
   return removeLeavers(t);
+}
+
+void RunLoop::failNonFinite(const std::string& at) {
+  fail("non-finite position, velocity or pressure " + at + ": " +
+       describeNonFinite<2>(p_, start_position_));
+}
+
+bool RunLoop::tooManyPpeFailures(const StepInfo& info, const std::string& last) {
+  st_.ppe_failures = info.ppe_converged ? 0 : st_.ppe_failures + 1;
+  if (info.ppe_converged || config_.method.ppe_max_failures <= 0 ||
+      st_.ppe_failures < config_.method.ppe_max_failures)
+    return false;
+  fail("the PPE did not converge for " + std::to_string(st_.ppe_failures) +
+       " consecutive steps (method.ppe_max_failures), last " + last + ", relative residual " +
+       format("%.3g", info.ppe_residual));
+  return true;
 }
 
 void RunLoop::keepStartPositions() {
@@ -553,22 +567,13 @@ bool RunLoop::settle() {
       if (p_.kind[i] == Kind::fluid) p_.velocity[i] *= damping;
     });
     if (!info.finite) {
-      fail("non-finite position, velocity or pressure while settling, at t = " + format("%.4g", t) +
-           " s: " + describeNonFinite<2>(p_, start_position_));
+      failNonFinite("while settling, at t = " + format("%.4g", t) + " s");
       return false;
     }
     if (!info.ppe_converged) ++unconverged;
-    st_.ppe_failures = info.ppe_converged ? 0 : st_.ppe_failures + 1;
-    if (config_.method.ppe_max_failures > 0 &&
-        st_.ppe_failures >= config_.method.ppe_max_failures) {
-      fail("the PPE did not converge for " + std::to_string(st_.ppe_failures) +
-           " consecutive steps (method.ppe_max_failures) while settling, last at t = " +
-           format("%.4g", t) + " s, relative residual " + format("%.3g", info.ppe_residual));
+    if (tooManyPpeFailures(info, "at t = " + format("%.4g", t) + " s while settling") ||
+        !removeLeavers(t))
       return false;
-    }
-    if (!removeLeavers(t)) {
-      return false;
-    }
     const double now = omp_get_wtime();
     if (options_.progress && now - last_progress_ > (tty_ ? 0.5 : 10.0)) {
       last_progress_ = now;
@@ -584,7 +589,7 @@ bool RunLoop::settle() {
   steps_wall0_ = omp_get_wtime();
   const std::size_t fastest = fastestFluid<2>(p_);
   const double speed = fastest < p_.size() ? p_.velocity[fastest].norm() : 0.0;
-  log_ << "# settled for " << static_cast<double>(steps) * dt << " s before t = 0 (" << steps
+  log_ << "# settled for " << config_.settleTime() << " s before t = 0 (" << steps
        << " steps, fluid velocities damped by exp(-dt/" << config_.settle.damping_time
        << " s) each) in " << omp_get_wtime() - wall_start
        << " s wall: largest fluid speed at t = 0 " << speed << " m/s";

@@ -69,7 +69,7 @@ MpsSolver<Dim>::MpsSolver(const CaseConfig& config)
   for (int d = 0; d < std::min(Dim, 2); ++d) gravity_[d] = config.physics.gravity[d];
   gravity_ramp_ = config.physics.gravity_ramp;
   // A settling run starts at t = −(settle steps) Δt; gravity's ramp starts with it.
-  ramp_origin_ = -static_cast<double>(config.settleSteps()) * config.time.step;
+  ramp_origin_ = -config.settleTime();
 }
 
 template <int Dim>

@@ -37,7 +37,7 @@ namespace greenmps {
 namespace fs = std::filesystem;
 
 double doneFraction(const CaseConfig& config, double logged) {
-  const double settle = static_cast<double>(config.settleSteps()) * config.time.step;
+  const double settle = config.settleTime();
   const double total = settle + config.time.end;
   if (total <= 0.0 || logged <= 0.0) return 0.0;
   return std::min(1.0, (settle + logged) / total);
