@@ -39,17 +39,30 @@ def rows(path):
         return sum(1 for _ in f) - 1
 
 
-def stop_after_checkpoint(cmd, out, sig, extra_wait):
-    """Starts cmd, waits for out/checkpoint/state.bin, waits extra_wait s, sends sig."""
+def stop_after_checkpoint(cmd, out, sig, extra_wait, checkpoints=1):
+    """Starts cmd, waits until out/checkpoint/state.bin has been written `checkpoints` times
+    (a new file or a new modification time each), waits extra_wait s, sends sig. Counting
+    them, not timing them: a run that checkpoints its settled state at t = 0 writes the
+    first one at once, and on a loaded machine the next comes seconds later."""
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     state = os.path.join(out, "checkpoint", "state.bin")
     deadline = time.time() + TIMEOUT
-    while not os.path.exists(state):
+    seen, last = 0, None
+    while seen < checkpoints:
+        try:
+            st = os.stat(state)
+            now = (st.st_ino, st.st_mtime_ns)
+        except FileNotFoundError:
+            now = None
+        if now is not None and now != last:
+            seen, last = seen + 1, now
+            continue
         if proc.poll() is not None:
-            raise SystemExit(f"FAIL: the run ended (exit {proc.returncode}) before a checkpoint")
+            raise SystemExit(f"FAIL: the run ended (exit {proc.returncode}) before checkpoint "
+                             f"{seen + 1}")
         if time.time() > deadline:
             proc.kill()
-            raise SystemExit("FAIL: no checkpoint appeared")
+            raise SystemExit(f"FAIL: checkpoint {seen + 1} did not appear")
         time.sleep(0.01)
     time.sleep(extra_wait)
     if proc.poll() is not None:
@@ -147,7 +160,9 @@ def main():
 
     # kill -9: nothing is written at the kill; series rows past the checkpoint are dropped.
     out = os.path.join(work, "kill9")
-    rc, _ = stop_after_checkpoint(cmd(out), out, signal.SIGKILL, 0.8)
+    # After the second checkpoint, so that the resume starts past the run's first step (a
+    # settled run's first checkpoint is its t = 0) and rows past the checkpoint are dropped.
+    rc, _ = stop_after_checkpoint(cmd(out), out, signal.SIGKILL, 0.3, checkpoints=2)
     series = sorted(os.listdir(os.path.join(out, "series")))
     before = rows(os.path.join(out, "series", series[0]))
     print(f"kill -9: exit {rc}, status {status_of(out)}, {series[0]} has {before} rows")
