@@ -173,9 +173,13 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
     std::printf("time: dt=%.4g s end=%.4g s steps=%ld (fixed dt)\n", config.time.step,
                 config.time.end, steps);
   }
-  if (config.settleSteps() > 0)
-    std::printf("settle: %.4g s before t = 0 (%ld steps of dt, velocities damped, tau = %.4g s)\n",
-                config.settleTime(), config.settleSteps(), config.settle.damping_time);
+  if (config.settleSteps() > 0) {
+    const long free = config.settleSteps() - config.settleDampedSteps();
+    std::printf(
+        "settle: %.4g s before t = 0 (%ld steps of dt, velocities damped, tau = %.4g s%s)\n",
+        config.settleTime(), config.settleSteps(), config.settle.damping_time,
+        free > 0 ? ("; the last " + std::to_string(free) + " undamped").c_str() : "");
+  }
   // The names, which --set addresses (probe.NAME.KEY=VALUE), the generated ones included.
   auto names = [](const char* what, const auto& elements) {
     std::string list;

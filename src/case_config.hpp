@@ -91,6 +91,9 @@ struct SettleConfig {
   static constexpr double kMaxSteps = 1e12;   // the most steps settling may take
   double time = 0.0;                          // [s] of settling before t = 0; 0 = none
   double damping_time = 0.2;  // τ [s]: each step multiplies fluid velocities by exp(−Δt/τ)
+  // [s]: the last part of the settling runs undamped, so that the run starts from the motion
+  // the method keeps rather than from the damped state (0: damped to the end).
+  double free_time = 0.0;
 };
 
 struct PhysicsConfig {
@@ -120,6 +123,10 @@ struct MethodConfig {
   // A particle marked surface at the previous step stays marked while pnd < (β + h) pnd0 and
   // σ > (δ − h) l0; 0 = the paper's test without memory.
   double surface_hysteresis = 0.0;
+  // The pnd threshold as a band of half-width ε: a particle that passes the centroid test
+  // with pnd in ((β − ε) pnd0, (β + ε) pnd0) keeps an equation whose pressure is drawn to 0
+  // as its pnd falls through the band (docs/algorithm.md step 4); 0 = the paper's sharp test.
+  double surface_band = 0.0;
   // Solved pressures below zero: "keep" (the paper's solve as is) or "clip" (set to 0).
   std::string negative_pressure = "keep";
   // How dummy particles enter the pressure gradient: "mirror" (P of the nearest wall particle
@@ -230,6 +237,11 @@ struct CaseConfig {
   }
   /// The simulated time of those steps [s]: the run's solver starts at −settleTime().
   double settleTime() const { return static_cast<double>(settleSteps()) * time.step; }
+  /// The first of them whose velocities are damped (settle.free_time leaves the rest free).
+  long settleDampedSteps() const {
+    const long free = std::lround(settle.free_time / time.step);
+    return std::max(0L, settleSteps() - free);
+  }
 
   /// Index of the body named `body_name` (its particles' body id), or −1 when there is none.
   int bodyIndex(const std::string& body_name) const {

@@ -183,7 +183,7 @@ void readPhysics(const TableReader& top, PhysicsConfig& p) {
 /// [settle], after [time]: its time becomes whole steps of time.step, which a long must hold.
 void readSettle(const TableReader& top, SettleConfig& s, double step) {
   const TableReader r = top.subTable("settle");
-  r.expectKeys({"time", "damping_time"});
+  r.expectKeys({"time", "damping_time", "free_time"});
   s.time = r.number("time", s.time, in(0.0, SettleConfig::kMaxTime, "[]"));
   if (s.time / step > SettleConfig::kMaxSteps) {
     char what[96];
@@ -193,18 +193,23 @@ void readSettle(const TableReader& top, SettleConfig& s, double step) {
                        ", more than any run can take: a longer time.step or a shorter settling");
   }
   s.damping_time = r.number("damping_time", s.damping_time, greaterThan(0.0));
+  // Below settle.time while there is a settling; with time = 0 (settling off, as one --set
+  // can make it) it is left unused.
+  Range free_range = s.time > 0.0 ? in(0.0, s.time, "[)") : atLeast(0.0);
+  free_range.hi_name = "settle.time";
+  s.free_time = r.number("free_time", s.free_time, free_range);
 }
 
 void readMethod(const TableReader& top, MethodConfig& m) {
   const TableReader r = top.subTable("method");
   r.expectKeys(
-      {"re_small",           "re_large",          "pressure_gradient",   "source_pnd",
-       "source_velocity",    "compressibility",   "disturbance_speed",   "surface_beta",
-       "surface_delta",      "wall_surface",      "surface_hysteresis",  "negative_pressure",
-       "dummy_in_gradient",  "collision",         "collision_distance",  "collision_restitution",
-       "ppe_tolerance",      "ppe_initial_guess", "ppe_max_iterations",  "ppe_max_failures",
-       "ppe_preconditioner", "ppe_coarse_size",   "ppe_coarse_reuse",    "neighbor_skin",
-       "particle_order",     "shifting",          "shifting_coefficient"});
+      {"re_small",           "re_large",          "pressure_gradient",    "source_pnd",
+       "source_velocity",    "compressibility",   "disturbance_speed",    "surface_beta",
+       "surface_delta",      "wall_surface",      "surface_hysteresis",   "negative_pressure",
+       "dummy_in_gradient",  "collision",         "collision_distance",   "collision_restitution",
+       "ppe_tolerance",      "ppe_initial_guess", "ppe_max_iterations",   "ppe_max_failures",
+       "ppe_preconditioner", "ppe_coarse_size",   "ppe_coarse_reuse",     "neighbor_skin",
+       "particle_order",     "shifting",          "shifting_coefficient", "surface_band"});
   m.re_small = r.number("re_small", m.re_small, in(1.5, 5.0, "[]"));
   Range re_large_range = in(m.re_small, 6.0, "[]");
   re_large_range.lo_name = "method.re_small";
@@ -219,6 +224,11 @@ void readMethod(const TableReader& top, MethodConfig& m) {
   m.surface_delta = r.number("surface_delta", m.surface_delta, atLeast(0.0));
   m.wall_surface = r.choice("wall_surface", m.wall_surface, {"npcd", "pnd"});
   m.surface_hysteresis = r.number("surface_hysteresis", m.surface_hysteresis, in(0.0, 0.2, "[]"));
+  m.surface_band = r.number("surface_band", m.surface_band, in(0.0, 0.1, "[]"));
+  if (m.surface_band > 0.0 && m.surface_hysteresis > 0.0)
+    r.fail("surface_band",
+           r.path("surface_band") + " and " + r.path("surface_hysteresis") +
+               " are two treatments of the same threshold and cannot both be on: set one to 0");
   m.negative_pressure = r.choice("negative_pressure", m.negative_pressure, {"keep", "clip"});
   m.dummy_in_gradient =
       r.choice("dummy_in_gradient", m.dummy_in_gradient, {"mirror", "exclude", "zero"});

@@ -77,6 +77,8 @@ std::string shapeValue(const Shape& s) {
   return out + "]";
 }
 
+// surface_band, like [settle], is written only when on: an earlier run folder, written
+// before the key existed, reads as the same case.
 void writeMethod(std::ostream& os, const MethodConfig& m) {
   os << "[method]\n"
      << "re_small = " << num(m.re_small) << "\n"
@@ -90,6 +92,7 @@ void writeMethod(std::ostream& os, const MethodConfig& m) {
      << "surface_delta = " << num(m.surface_delta) << "\n"
      << "wall_surface = " << str(m.wall_surface) << "\n"
      << "surface_hysteresis = " << num(m.surface_hysteresis) << "\n"
+     << (m.surface_band > 0.0 ? "surface_band = " + num(m.surface_band) + "\n" : "")
      << "negative_pressure = " << str(m.negative_pressure) << "\n"
      << "dummy_in_gradient = " << str(m.dummy_in_gradient) << "\n"
      << "shifting = " << str(m.shifting) << "\n"
@@ -158,7 +161,8 @@ std::string caseToToml(const CaseConfig& c) {
   if (c.settle.time > 0.0) {
     os << "[settle]\n"
        << "time = " << num(c.settle.time) << "\n"
-       << "damping_time = " << num(c.settle.damping_time) << "\n\n";
+       << "damping_time = " << num(c.settle.damping_time) << "\n"
+       << (c.settle.free_time > 0.0 ? "free_time = " + num(c.settle.free_time) + "\n" : "") << "\n";
   }
   writeMethod(os, c.method);
   os << "[domain]\n";

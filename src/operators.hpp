@@ -95,6 +95,31 @@ std::size_t detectFreeSurface(Particles<Dim>& p, const NeighborList<Dim>& nl,
   return n;
 }
 
+/// method.surface_band = ε: the NPCD pnd threshold as a band. Called after detectFreeSurface
+/// at (β + ε): a marked particle (fluid or wall) with pnd_i > (β − ε) pnd0 is unmarked, so it
+/// keeps an equation, and gets penalty_i = stiffness s/(1 − s), s = (β + ε − pnd_i/pnd0)/(2ε)
+/// in (0, 1), to be added to its PPE diagonal: its pressure goes from the solved value
+/// (s → 0, the band's top) to the Dirichlet 0 (s → 1) continuously as its pnd falls through
+/// the band, where the sharp test switches it in one step. Every other particle's penalty is
+/// 0. Returns the fluid particles still marked.
+template <int Dim>
+std::size_t relaxSurfaceBand(Particles<Dim>& p, const std::vector<double>& pnd, double pnd0,
+                             double beta, double band, double stiffness,
+                             std::vector<double>& penalty) {
+  penalty.resize(p.size());
+  parallelFor(p.size(), [&](std::size_t i) {
+    penalty[i] = 0.0;
+    const double ratio = pnd[i] / pnd0;
+    if (p.surface[i] == 0 || ratio <= beta - band) return;
+    const double s = (beta + band - ratio) / (2.0 * band);
+    penalty[i] = stiffness * s / (1.0 - s);
+    p.surface[i] = 0;
+  });
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) n += (p.kind[i] == Kind::fluid && p.surface[i]);
+  return n;
+}
+
 /// Centroid deviation σ_i alone (exposed for tests and diagnostics).
 template <int Dim>
 double centroidDeviation(const Particles<Dim>& p, const NeighborList<Dim>& nl, std::size_t i,

@@ -86,12 +86,13 @@ void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
   const std::int32_t* const unknown = unknown_of.data();
   float* const val = a.val.data();
   const double shift = coef.compressibility;
+  const std::vector<double>* const penalty = coef.penalty;
   auto fill = [&](auto store) {
     parallelFor(n, [&](std::size_t row) {
       const std::size_t i = static_cast<std::size_t>(particle_of[row]);
       const Vec<Dim> xi = x[i];
       std::uint32_t k = a.start[row];
-      double diag = shift;
+      double diag = shift + (penalty != nullptr ? (*penalty)[i] : 0.0);
       for (const auto* j = nl.begin(i); j != nl.end(i); ++j) {
         if (kind[*j] == Kind::dummy) continue;
         const double r2 = (x[*j] - xi).squaredNorm();

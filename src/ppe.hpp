@@ -73,6 +73,8 @@ struct PpeCoefficients {
   double lambda0 = 0.0;   // large-radius λ0 [m²]
   double pnd0_large = 0.0;
   double compressibility = 0.0;  // α_c ρ / Δt²  [1/m²], the diagonal shift
+  // Added to particle i's diagonal when set (method.surface_band's penalty) [1/m²].
+  const std::vector<double>* penalty = nullptr;
 };
 
 /// Which particles carry a pressure unknown: fluid and wall particles that are not free

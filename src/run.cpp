@@ -547,6 +547,7 @@ bool RunLoop::settle() {
   if (steps == 0) return true;
   const double dt = tc_.step;
   const double damping = std::exp(-dt / config_.settle.damping_time);
+  const long damped = config_.settleDampedSteps();  // settle.free_time: the rest run free
   const double wall_start = omp_get_wtime();
   long unconverged = 0;
   settling_ = true;
@@ -563,9 +564,10 @@ bool RunLoop::settle() {
     keepStartPositions();
     const StepInfo info = solver_->step(p_, dt);
     settled_steps_ = k;
-    parallelFor(p_.size(), [&](std::size_t i) {
-      if (p_.kind[i] == Kind::fluid) p_.velocity[i] *= damping;
-    });
+    if (k <= damped)
+      parallelFor(p_.size(), [&](std::size_t i) {
+        if (p_.kind[i] == Kind::fluid) p_.velocity[i] *= damping;
+      });
     if (!info.finite) {
       failNonFinite("while settling, at t = " + format("%.4g", t) + " s");
       return false;
@@ -590,9 +592,11 @@ bool RunLoop::settle() {
   const std::size_t fastest = fastestFluid<2>(p_);
   const double speed = fastest < p_.size() ? p_.velocity[fastest].norm() : 0.0;
   log_ << "# settled for " << config_.settleTime() << " s before t = 0 (" << steps
-       << " steps, fluid velocities damped by exp(-dt/" << config_.settle.damping_time
-       << " s) each) in " << omp_get_wtime() - wall_start
-       << " s wall: largest fluid speed at t = 0 " << speed << " m/s";
+       << " steps, fluid velocities damped by exp(-dt/" << config_.settle.damping_time << " s) each"
+       << (damped < steps ? " of the first " + std::to_string(damped) + " steps, the rest free"
+                          : "")
+       << ") in " << omp_get_wtime() - wall_start << " s wall: largest fluid speed at t = 0 "
+       << speed << " m/s";
   if (unconverged > 0) log_ << "; the PPE did not converge in " << unconverged << " of the steps";
   log_ << "\n";
   flushLog();

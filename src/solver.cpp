@@ -147,9 +147,15 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     computePndAndDivergence(p, nl_, re_small_, small_.pnd0,
                             source_velocity_start_ ? u_start_ : p.velocity, p.pnd,
                             [this](std::size_t i, double div) { work_vec_[i][0] = div; });
-    info.surface = detectFreeSurface(p, nl_, p.pnd, re_small_, small_.pnd0, method_.surface_beta,
-                                     method_.surface_delta * l0_, wall_surface_by_pnd_,
-                                     method_.surface_hysteresis, l0_);
+    const double band = method_.surface_band;
+    info.surface = detectFreeSurface(p, nl_, p.pnd, re_small_, small_.pnd0,
+                                     method_.surface_beta + band, method_.surface_delta * l0_,
+                                     wall_surface_by_pnd_, method_.surface_hysteresis, l0_);
+    // The band's stiffness 2d/λ0 is the diagonal a full lattice of Dirichlet neighbours
+    // would add (c Σ w = 2d/λ0): at s = 1/2 the penalty weighs as much as the Laplacian.
+    if (band > 0.0)
+      info.surface = relaxSurfaceBand(p, p.pnd, small_.pnd0, method_.surface_beta, band,
+                                      2.0 * Dim / large_.lambda0, band_penalty_);
   }
   // 5. PPE with the TCPI source (Eq. 6), assembled symmetric positive definite.
   {
@@ -160,6 +166,7 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     coef.lambda0 = large_.lambda0;
     coef.pnd0_large = large_.pnd0;
     coef.compressibility = rho_ * method_.compressibility / (dt * dt);
+    if (method_.surface_band > 0.0) coef.penalty = &band_penalty_;
     assemblePpeMatrix(p, nl_, unknown_of_, particle_of_, coef, matrix_);
     buildRhs(p);
     if (method_.ppe_preconditioner == "two-level") two_level_.update(p, particle_of_, matrix_);

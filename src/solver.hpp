@@ -127,6 +127,7 @@ class MpsSolver {
   // buffer, the pressure gradient (pressureGradient() to correct()), the collision's velocities.
   std::vector<Vec<Dim>> work_vec_;
   std::vector<std::int32_t> unknown_of_, particle_of_;
+  std::vector<double> band_penalty_;  // method.surface_band's diagonal term per particle
   CsrMatrix matrix_;
   std::vector<double> rhs_, x_;
   CgWorkspace cg_;

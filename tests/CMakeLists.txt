@@ -87,13 +87,14 @@ add_test(NAME check_set_generated_probe
                  --set probe.pressure_c0.radius=3 --out ${VAL}/check/set-generated-probe)
 set_tests_properties(check_set_generated_probe PROPERTIES LABELS validation
                      PASS_REGULAR_EXPRESSION "probes \\(5\\): wall_a0, deck_b0, pressure_c0, wave_wp0, volume_r0")
-# check says how long a case settles before t = 0, in steps, and counts them in its estimate
-# (30 000 settling + 10 000 run steps of 4 443 particles = 1.78e+08 particle-steps).
+# check says how long a case settles before t = 0, in steps (those left undamped too), and
+# counts them in its estimate (30 000 settling + 10 000 run steps of 4 443 particles =
+# 1.78e+08 particle-steps).
 add_test(NAME check_settle
          COMMAND greenmps check ${CMAKE_SOURCE_DIR}/cases/hydrostatic.toml --set settle.time=6
-                 --out ${VAL}/check/settle)
+                 --set settle.free_time=2 --out ${VAL}/check/settle)
 set_tests_properties(check_settle PROPERTIES LABELS validation
-                     PASS_REGULAR_EXPRESSION "settle: 6 s before t = 0 \\(30000 steps of dt, velocities damped, tau = 0.2 s\\).*1.78e\\+08 particle-steps")
+                     PASS_REGULAR_EXPRESSION "settle: 6 s before t = 0 \\(30000 steps of dt, velocities damped, tau = 0.2 s; the last 10000 undamped\\).*1.78e\\+08 particle-steps")
 add_test(NAME check_set_unknown_generated_probe
          COMMAND greenmps check ${CMAKE_SOURCE_DIR}/cases/green-water/c4-none.toml
                  --set probe.c0.radius=3 --out ${VAL}/check/set-unknown-generated-probe)
@@ -102,7 +103,7 @@ set_tests_properties(check_set_unknown_generated_probe PROPERTIES LABELS validat
 
 # Hydrostatics (SPEC §4, §6): pressure at a point, wall and floor forces after 0.5 s.
 # The still-water speed criterion (< 1 % of sqrt(gH)) is not met yet: reported, see
-# docs/validation.md.
+# docs/validation.md; its growth (the trend of the largest speed) is asserted.
 add_test(NAME run_hydrostatic
          COMMAND greenmps run ${CMAKE_SOURCE_DIR}/cases/hydrostatic.toml --out ${VAL}/hydrostatic --threads 2
                  --overwrite)
@@ -125,11 +126,12 @@ set_tests_properties(run_dam_break PROPERTIES FIXTURES_SETUP dam_break LABELS va
 set_tests_properties(validate_dam_break PROPERTIES FIXTURES_REQUIRED dam_break LABELS validation)
 
 # Same case, 1 and 2 threads: byte-identical series (the hydrostatic case with a short
-# settling before t = 0).
+# settling before t = 0, damped then free, and the surface test's band).
 add_test(NAME determinism_hydrostatic
          COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/determinism.py $<TARGET_FILE:greenmps>
                  ${CMAKE_SOURCE_DIR}/cases/hydrostatic.toml ${VAL}/determinism-hydrostatic
-                 --set time.end=0.05 --set time.snapshot_interval=0 --set settle.time=0.02)
+                 --set time.end=0.05 --set time.snapshot_interval=0 --set settle.time=0.02
+                 --set settle.free_time=0.01 --set method.surface_band=0.01)
 add_test(NAME determinism_dam_break
          COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/determinism.py $<TARGET_FILE:greenmps>
                  ${CMAKE_SOURCE_DIR}/cases/dam-break.toml ${VAL}/determinism-dam-break
@@ -137,7 +139,8 @@ add_test(NAME determinism_dam_break
 set_tests_properties(determinism_hydrostatic determinism_dam_break PROPERTIES LABELS validation TIMEOUT 600 PROCESSORS 2)
 
 # [settle] against its closed form: a blob translating without gravity keeps its mean velocity
-# u0 exp(-N dt/tau) and displacement to rounding (the forces between particles cancel in pairs).
+# u0 exp(-N dt/tau) and displacement to rounding (the forces between particles cancel in pairs),
+# and with the last M steps free (settle.free_time) u0 exp(-(N - M) dt/tau).
 add_test(NAME settle_translation
          COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/settle.py $<TARGET_FILE:greenmps>
                  ${VAL}/settle-translation)
@@ -161,7 +164,8 @@ add_test(NAME resume_hydrostatic
          COMMAND ${SYSTEM_PYTHON} -B ${REL_SCRIPTS}/resume.py $<TARGET_FILE:greenmps>
                  ${CMAKE_SOURCE_DIR}/cases/hydrostatic.toml ${REL}/resume-hydrostatic
                  --set time.end=0.12 --set time.checkpoint_interval=0.04
-                 --set time.snapshot_interval=0.02 --set settle.time=0.03)
+                 --set time.snapshot_interval=0.02 --set settle.time=0.03
+                 --set settle.free_time=0.01 --set method.surface_band=0.01)
 add_test(NAME resume_dam_break_adapt
          COMMAND ${SYSTEM_PYTHON} -B ${REL_SCRIPTS}/resume.py $<TARGET_FILE:greenmps>
                  ${CMAKE_SOURCE_DIR}/cases/dam-break.toml ${REL}/resume-dam-break

@@ -778,6 +778,7 @@ void expectEqualCases(const CaseConfig& a, const CaseConfig& b) {
   EXPECT_EQ(a.physics.gravity, b.physics.gravity);
   EXPECT_EQ(a.settle.time, b.settle.time);
   EXPECT_EQ(a.settle.damping_time, b.settle.damping_time);
+  EXPECT_EQ(a.settle.free_time, b.settle.free_time);
   const MethodConfig& m = a.method;
   const MethodConfig& n = b.method;
   EXPECT_EQ(m.re_small, n.re_small);
@@ -789,6 +790,10 @@ void expectEqualCases(const CaseConfig& a, const CaseConfig& b) {
   EXPECT_EQ(m.disturbance_speed, n.disturbance_speed);
   EXPECT_EQ(m.surface_beta, n.surface_beta);
   EXPECT_EQ(m.surface_delta, n.surface_delta);
+  EXPECT_EQ(m.wall_surface, n.wall_surface);
+  EXPECT_EQ(m.surface_hysteresis, n.surface_hysteresis);
+  EXPECT_EQ(m.surface_band, n.surface_band);
+  EXPECT_EQ(m.negative_pressure, n.negative_pressure);
   EXPECT_EQ(m.dummy_in_gradient, n.dummy_in_gradient);
   EXPECT_EQ(m.shifting, n.shifting);
   EXPECT_EQ(m.shifting_coefficient, n.shifting_coefficient);
@@ -899,6 +904,31 @@ TEST(CaseLoader, SettleIsWrittenOnlyWhenOnAndCountsWholeSteps) {
 
   // A settling shorter than half a step still takes one.
   EXPECT_EQ(loadCaseFromString(kMinimal, "min.toml", {"settle.time=1e-12"}).settleSteps(), 1);
+
+  // free_time: the last whole steps undamped, written only when on; unused without settling.
+  EXPECT_EQ(on.settleDampedSteps(), 10);
+  EXPECT_EQ(text.find("free_time"), std::string::npos);
+  const CaseConfig part =
+      loadCaseFromString(kMinimal, "min.toml", {"settle.time=0.00104", "settle.free_time=0.00031"});
+  EXPECT_EQ(part.settleSteps(), 10);
+  EXPECT_EQ(part.settleDampedSteps(), 7);  // 3.1 free steps are 3
+  const std::string part_text = caseToToml(part);
+  EXPECT_NE(part_text.find("damping_time = 0.2\nfree_time = 0.00031\n"), std::string::npos)
+      << part_text;
+  expectEqualCases(part, loadCaseFromString(part_text, "as-run.toml"));
+  EXPECT_EQ(loadCaseFromString(kMinimal, "min.toml", {"settle.free_time=5"}).settleSteps(), 0);
+}
+
+// method.surface_band, like [settle], is written into the run's case.toml only when on (an
+// earlier run folder reads as the same case), and reads back as written.
+TEST(CaseLoader, SurfaceBandIsWrittenOnlyWhenOn) {
+  const CaseConfig off = loadCaseFromString(kMinimal, "min.toml");
+  EXPECT_EQ(off.method.surface_band, 0.0);
+  EXPECT_EQ(caseToToml(off).find("surface_band"), std::string::npos);
+  const CaseConfig on = loadCaseFromString(kMinimal, "min.toml", {"method.surface_band=0.015"});
+  const std::string text = caseToToml(on);
+  EXPECT_NE(text.find("\nsurface_band = 0.015\n"), std::string::npos) << text;
+  expectEqualCases(on, loadCaseFromString(text, "as-run.toml"));
 }
 
 }  // namespace

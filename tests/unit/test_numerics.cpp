@@ -666,6 +666,38 @@ TEST(FreeSurface, HysteresisKeepsAMarkedParticleInsideTheBand) {
   EXPECT_EQ(f.p.surface[marked], 0);
 }
 
+// method.surface_band = ε: detectFreeSurface at β + ε marks the candidates; relaxSurfaceBand
+// unmarks those with pnd above (β − ε) pnd0 and gives them k s/(1 − s), with
+// s = (β + ε − pnd/pnd0)/(2ε). Four surface-row particles are given pnd values across the
+// band (the others keep the lattice's 4.4198, below it): s = 1/2 weighs k, s = 1/4 k/3.
+TEST(FreeSurface, BandUnmarksInsideItWithAPenaltyOfSOverOneMinusS) {
+  SurfaceBlock f;
+  const double beta = 0.98, band = 0.01, k = 123.0;
+  const std::size_t below = 11 * 30 + 10, middle = 11 * 30 + 12, upper = 11 * 30 + 14,
+                    above = 11 * 30 + 16, plain = 11 * 30 + 18, inside = 5 * 30 + 15;
+  f.pnd[below] = (beta - band - 1e-3) * f.pnd0;  // under the band: Dirichlet, as before
+  f.pnd[middle] = beta * f.pnd0;                 // s = 1/2
+  f.pnd[upper] = (beta + 0.5 * band) * f.pnd0;   // s = 1/4
+  f.pnd[above] = (beta + band + 1e-3) * f.pnd0;  // over it: not a candidate, no equation change
+  const std::size_t candidates =
+      detectFreeSurface(f.p, f.nl, f.pnd, f.re, f.pnd0, beta + band, 0.2 * f.l0);
+  ASSERT_EQ(f.p.surface[middle], 1);  // a candidate before the band is applied
+  std::vector<double> penalty;
+  const std::size_t marked = relaxSurfaceBand(f.p, f.pnd, f.pnd0, beta, band, k, penalty);
+  EXPECT_EQ(f.p.surface[below], 1);
+  EXPECT_EQ(f.p.surface[plain], 1);
+  EXPECT_EQ(f.p.surface[middle], 0);
+  EXPECT_EQ(f.p.surface[upper], 0);
+  EXPECT_EQ(f.p.surface[above], 0);
+  EXPECT_EQ(f.p.surface[inside], 0);
+  EXPECT_EQ(penalty[below], 0.0);
+  EXPECT_NEAR(penalty[middle], k, 1e-9 * k);
+  EXPECT_NEAR(penalty[upper], k / 3.0, 1e-9 * k);
+  EXPECT_EQ(penalty[above], 0.0);
+  EXPECT_EQ(penalty[inside], 0.0);
+  EXPECT_EQ(marked, candidates - 2u);  // the two in the band no longer count
+}
+
 TEST(FreeSurface, IsolatedParticleIsSurface) {
   Particles<2> p;
   p.add(Vec<2>(0.0, 0.0), Kind::fluid, -1);

@@ -719,6 +719,65 @@ std::vector<std::int32_t> identityOrder(std::size_t n) {
 }
 }  // namespace
 
+// method.surface_band: the penalty k s/(1 − s) on one particle's diagonal takes its pressure
+// from the sharp test's unknown (s = 0, bit for bit) to its Dirichlet 0 (s → 1), and the other
+// pressures to the solve with that particle Dirichlet. A lattice block with its top row
+// Dirichlet, b = 1: the matrix is an M-matrix (positive diagonal, negative off-diagonal,
+// diagonally dominant), so its solution is positive and falls in every entry as a diagonal
+// grows (a theorem, checked here strictly). At s = 1 − 1e-4 the penalty is 1e4 k against a
+// diagonal of about k + the shift, so the particle keeps < 1e-3 of its pressure and the others
+// come within 1e-3 of the Dirichlet solve (CG to 1e-12).
+TEST(Ppe, BandPenaltyTakesAPressureFromItsUnknownToTheDirichletZero) {
+  LatticePpe f(20, 12, identityOrder(240));
+  for (std::size_t i = 11 * 20; i < 240; ++i) f.p.surface[i] = 1;
+  const std::size_t band_particle = 10 * 20 + 9;  // just below the Dirichlet row
+  const double k = 2.0 * 2 / f.coef.lambda0;
+  auto solve = [&](double s, bool dirichlet) {
+    f.p.surface[band_particle] = dirichlet ? 1 : 0;
+    numberUnknowns(f.p, f.unknown_of, f.particle_of);
+    std::vector<double> penalty(f.p.size(), 0.0);
+    penalty[band_particle] = k * s / (1.0 - s);
+    PpeCoefficients coef = f.coef;
+    coef.penalty = &penalty;
+    CsrMatrix a;
+    assemblePpeMatrix(f.p, f.nl, f.unknown_of, f.particle_of, coef, a);
+    std::vector<double> b(a.rows, 1.0), x(a.rows, 0.0), pressure(f.p.size(), 0.0);
+    CgWorkspace w;
+    EXPECT_TRUE(solveCg(a, b, x, 1e-12, 5000, "jacobi", w).converged);
+    for (std::size_t row = 0; row < a.rows; ++row)
+      pressure[static_cast<std::size_t>(f.particle_of[row])] = x[row];
+    return pressure;
+  };
+  // Without a penalty vector: the sharp test's unknown.
+  f.p.surface[band_particle] = 0;
+  numberUnknowns(f.p, f.unknown_of, f.particle_of);
+  CsrMatrix plain;
+  assemblePpeMatrix(f.p, f.nl, f.unknown_of, f.particle_of, f.coef, plain);
+  std::vector<double> b(plain.rows, 1.0), x(plain.rows, 0.0);
+  CgWorkspace w;
+  solveCg(plain, b, x, 1e-12, 5000, "jacobi", w);
+  const std::vector<double> open = solve(0.0, false);
+  ASSERT_EQ(open[band_particle], x[static_cast<std::size_t>(f.unknown_of[band_particle])]);
+  ASSERT_GT(open[band_particle], 0.0);
+  const std::vector<double> dirichlet = solve(0.0, true);
+  double before = open[band_particle];
+  std::vector<double> last;
+  for (const double s : {0.25, 0.5, 0.75, 0.99, 1.0 - 1e-4}) {
+    last = solve(s, false);
+    EXPECT_GT(last[band_particle], 0.0) << s;
+    EXPECT_LT(last[band_particle], before) << s;
+    before = last[band_particle];
+  }
+  EXPECT_LT(last[band_particle], 1e-3 * open[band_particle]);
+  double worst = 0.0, scale = 0.0;
+  for (std::size_t i = 0; i < f.p.size(); ++i) {
+    if (i == band_particle) continue;
+    worst = std::max(worst, std::abs(last[i] - dirichlet[i]));
+    scale = std::max(scale, std::abs(dirichlet[i]));
+  }
+  EXPECT_LT(worst, 1e-3 * scale);
+}
+
 // The 16-bit column offsets and the 32-bit columns hold the same matrix, and the SpMV sums a
 // row in the same order either way: the products are equal bit for bit.
 TEST(Ppe, NarrowAndWideColumnsGiveTheSameProductBitForBit) {

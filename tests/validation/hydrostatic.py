@@ -8,8 +8,9 @@ Checks, over t >= after (time means of the 1 ms series):
   pressure_bottom within 3 % of rho g (H - y_probe);
   wall_right Fx within 5 % of rho g H^2 / 2;
   floor Fy within 3 % of -rho g H * width;
-  max fluid speed (log.txt) below 1 % of sqrt(g H), and not growing: its maximum over the
-  last quarter of the run is no larger than over the first quarter after settling;
+  max fluid speed (log.txt) below 1 % of sqrt(g H), and not growing: the least-squares
+  trend of ln(largest speed per 0.05 s window) over t >= after has no significant rise
+  (its slope minus two standard errors is not above 0; speed_trend below says why);
 and reports the pressure smoothness: the standard deviation of pressure among fluid
 particles at equal depth (rows of the final snapshot), relative to rho g H.
 """
@@ -39,6 +40,34 @@ def log_speeds(path):
             ts.append(float(parts[1]))
             speeds.append(float(parts[7]))
     return ts, speeds
+
+
+def speed_trend(ts, speeds, after, width=0.05):
+    """Growth of the largest fluid speed: the least-squares line through ln(max per window).
+
+    Returns (slope b [1/s], its standard error, number of windows). The largest speed of
+    still water is the extreme of a noisy field: two maxima (the last quarter's against the
+    first's, the check used before 2026-12-24) differ either way by chance, and a stationary
+    motion 'grows' by that test about half the time. A trend fitted to every window's
+    maximum tells a rise from that scatter: growing means b - 2 se > 0 (a rise at about 95 %
+    confidence). Only whole windows count."""
+    end = ts[-1]
+    n_full = int((end - after) / width + 1e-9)
+    peaks = [0.0] * n_full
+    for t, v in zip(ts, speeds):
+        k = int((t - after) / width) if t >= after else -1
+        if 0 <= k < n_full:
+            peaks[k] = max(peaks[k], v)
+    pts = [(after + (k + 0.5) * width, math.log(v)) for k, v in enumerate(peaks) if v > 0]
+    n = len(pts)
+    if n < 3:
+        return 0.0, float("inf"), n
+    mx = sum(x for x, _ in pts) / n
+    my = sum(y for _, y in pts) / n
+    sxx = sum((x - mx) ** 2 for x, _ in pts)
+    b = sum((x - mx) * (y - my) for x, y in pts) / sxx
+    res = sum((y - my - b * (x - mx)) ** 2 for x, y in pts)
+    return b, math.sqrt(res / (n - 2) / sxx), n
 
 
 def row_spread(run_dir, rho_g_h):
@@ -123,11 +152,17 @@ def main():
         lines.append(f"| {name} (mean, t >= {a.after} s) | {v:.4g} | {ref:.4g} | "
                      f"{100 * err:.2f} % | {100 * tol:.0f} % | {'pass' if ok else 'FAIL'} |")
     ok_speed = vmax < limit
-    ok_growth = last <= first
+    slope, se, windows = speed_trend(ts, speeds, a.after)
+    ok_growth = slope - 2 * se <= 0
     lines.append(f"| max fluid speed [m/s], t >= {a.after} s | {vmax:.3g} | < {limit:.3g} "
                  f"(1 % of sqrt(gH)) | | | {'pass' if ok_speed else 'FAIL'} |")
-    lines.append(f"| max speed, last vs first quarter [m/s] | {last:.3g} vs {first:.3g} | "
-                 f"not growing | | | {'pass' if ok_growth else 'FAIL'} |")
+    g_lo, g_hi = (math.exp((slope + k * se) * span) for k in (-2, 2))
+    lines.append(f"| max speed trend over t >= {a.after} s ({windows} windows of 0.05 s): "
+                 f"factor over the {span:.3g} s | {math.exp(slope * span):.3g} "
+                 f"(95 %: {g_lo:.3g} .. {g_hi:.3g}) | not growing (low end <= 1) | | | "
+                 f"{'pass' if ok_growth else 'FAIL'} |")
+    lines.append(f"| max speed, first vs last quarter [m/s] | {first:.3g} vs {last:.3g} | "
+                 f"(reported) | | | |")
     lines.append(f"| pressure std at equal depth / (rho g H), worst of {rows} rows | "
                  f"{spread:.4f} | (reported) | | | |")
     print("\n".join(lines))

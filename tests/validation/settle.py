@@ -9,8 +9,10 @@ particles' own velocities differ from the mean by up to about 8 % here (the free
 deficit gives the edge particles a pressure, which moves them against each other), but those
 forces are pairwise equal and opposite (the "sum" gradient, the viscous Laplacian and the
 collisions alike), so the mean is the closed form to rounding. After t = 0 nothing is damped:
-the mean velocity stays u0 f^N. Checks, on check's initial.vtu, the run's t = 0 and last
-snapshots and log.txt:
+the mean velocity stays u0 f^N. A second run leaves the last M of the N steps undamped
+(settle.free_time): the mean velocity is then u0 f^(N-M) and the displacement
+dt u0 [(1 - f^(N-M)) / (1 - f) + M f^(N-M)]. Checks, for each run, on check's initial.vtu,
+the run's t = 0 and last snapshots and log.txt:
   - the mean velocity at t = 0 within 1e-9 relative of u0 f^N (rounding),
   - the mean displacement at t = 0 within 1e-6 relative of the closed form (positions are
     written in float64; the sum of 50 steps of rounding),
@@ -30,6 +32,7 @@ import vtk
 from vtk.util.numpy_support import vtk_to_numpy
 
 U0, DT, TAU, T_SETTLE = 0.1, 1e-3, 0.02, 0.05
+FREE_STEPS = 20  # of the 50: the second run's settle.free_time = 0.02 s
 CASE = f"""
 [case]
 name = "settle-translation"
@@ -73,29 +76,14 @@ def read_vtu(path):
     return x[kind == 0][order], u[kind == 0][order]
 
 
-def main():
-    if len(sys.argv) != 3:
-        print(__doc__)
-        return 2
-    exe, work = sys.argv[1:]
-    shutil.rmtree(work, ignore_errors=True)
-    os.makedirs(work)
-    case = os.path.join(work, "blob.toml")
-    with open(case, "w") as f:
-        f.write(CASE)
-    out = os.path.join(work, "run")
-    for cmd in (["check", case, "--out", os.path.join(work, "check")],
-                ["run", case, "--out", out, "--threads", "1"]):
-        r = subprocess.run([exe] + cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                           text=True, timeout=120)
-        if r.returncode != 0:
-            print(r.stdout, r.stderr)
-            return 1
+def check_run(work, out, n, free):
+    """The checks of the docstring on one run: n settling steps, the last `free` undamped."""
     failures = []
-    n = round(T_SETTLE / DT)
+    label = f"{free} of {n} steps free"
+    d = n - free
     f = math.exp(-DT / TAU)
-    u_ref = U0 * f ** n
-    shift_ref = DT * U0 * (1 - f ** n) / (1 - f)
+    u_ref = U0 * f ** d
+    shift_ref = DT * U0 * ((1 - f ** d) / (1 - f) + free * f ** d)
     # The generated state (check's initial.vtu), the state at t = 0 after settling (the run's
     # first snapshot) and the last one, each fluid particle by its id.
     x_gen, _ = read_vtu(os.path.join(work, "check", "initial.vtu"))
@@ -106,29 +94,61 @@ def main():
     shift = float(np.mean(x0[:, 0] - x_gen[:, 0]))
     speeds = np.linalg.norm(u0, axis=1)
     err = abs(mean0 - u_ref) / u_ref
-    print(f"mean velocity at t = 0: {mean0:.12g} m/s, closed form {u_ref:.12g} "
+    print(f"{label}: mean velocity at t = 0: {mean0:.12g} m/s, closed form {u_ref:.12g} "
           f"(relative error {err:.2e}, tolerance 1e-9; particles {speeds.min():.4g}.."
           f"{speeds.max():.4g} m/s)")
     if err > 1e-9:
-        failures.append("mean velocity at t = 0")
+        failures.append(f"{label}: mean velocity at t = 0")
     shift_err = abs(shift - shift_ref) / shift_ref
-    print(f"mean displacement at t = 0: {shift:.12g} m, closed form {shift_ref:.12g} "
+    print(f"{label}: mean displacement at t = 0: {shift:.12g} m, closed form {shift_ref:.12g} "
           f"(relative error {shift_err:.2e}, tolerance 1e-6)")
     if shift_err > 1e-6:
-        failures.append("displacement at t = 0")
+        failures.append(f"{label}: displacement at t = 0")
     drift = abs(mean_end - mean0) / u_ref
-    print(f"mean velocity at the end: {mean_end:.12g} m/s (change {drift:.2e}, tolerance 1e-9: "
-          f"no damping after t = 0)")
+    print(f"{label}: mean velocity at the end: {mean_end:.12g} m/s (change {drift:.2e}, "
+          f"tolerance 1e-9: no damping after t = 0)")
     if drift > 1e-9:
-        failures.append("damping after t = 0")
+        failures.append(f"{label}: damping after t = 0")
     with open(os.path.join(out, "log.txt")) as fh:
         log = fh.read()
     if f"# settled for {T_SETTLE:e} s before t = 0 ({n} steps" not in log:
-        failures.append("log.txt has no settling line")
+        failures.append(f"{label}: log.txt has no settling line")
+    if free > 0 and f"of the first {d} steps, the rest free" not in log:
+        failures.append(f"{label}: log.txt does not say which steps were free")
     with open(os.path.join(out, "series", "water.csv")) as fh:
         first = fh.readlines()[1].split(",")[0]
     if float(first) != 0.0:
-        failures.append(f"the series start at t = {first}, not 0")
+        failures.append(f"{label}: the series start at t = {first}, not 0")
+    return failures
+
+
+def main():
+    if len(sys.argv) != 3:
+        print(__doc__)
+        return 2
+    exe, work = sys.argv[1:]
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+    case = os.path.join(work, "blob.toml")
+    with open(case, "w") as f:
+        f.write(CASE)
+    r = subprocess.run([exe, "check", case, "--out", os.path.join(work, "check")],
+                       stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=120)
+    if r.returncode != 0:
+        print(r.stdout, r.stderr)
+        return 1
+    failures = []
+    n = round(T_SETTLE / DT)
+    for free in (0, FREE_STEPS):
+        out = os.path.join(work, f"run-free{free}")
+        r = subprocess.run([exe, "run", case, "--out", out, "--threads", "1", "--set",
+                            f"settle.free_time={free * DT}"],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                           timeout=120)
+        if r.returncode != 0:
+            print(r.stdout, r.stderr)
+            return 1
+        failures += check_run(work, out, n, free)
     for msg in failures:
         print("FAIL", msg)
     print("PASS" if not failures else "FAIL")
