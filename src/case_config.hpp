@@ -239,8 +239,9 @@ struct CaseConfig {
   double settleTime() const { return static_cast<double>(settleSteps()) * time.step; }
   /// The first of them whose velocities are damped (settle.free_time leaves the rest free).
   long settleDampedSteps() const {
-    const long free = std::lround(settle.free_time / time.step);
-    return std::max(0L, settleSteps() - free);
+    const long steps = settleSteps();
+    if (steps == 0) return 0;  // free_time is unused without settling (and may be anything)
+    return std::max(0L, steps - std::lround(settle.free_time / time.step));
   }
 
   /// Index of the body named `body_name` (its particles' body id), or −1 when there is none.

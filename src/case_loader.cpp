@@ -198,6 +198,16 @@ void readSettle(const TableReader& top, SettleConfig& s, double step) {
   Range free_range = s.time > 0.0 ? in(0.0, s.time, "[)") : atLeast(0.0);
   free_range.hi_name = "settle.time";
   s.free_time = r.number("free_time", s.free_time, free_range);
+  // In whole steps too: rounded, a free_time just under time could leave no step damped.
+  const long steps = s.time > 0.0 ? std::max(1L, std::lround(s.time / step)) : 0L;
+  if (s.time > 0.0 && std::lround(s.free_time / step) >= steps) {
+    char what[256];
+    std::snprintf(what, sizeof what,
+                  " = %g s is %ld whole steps of time.step = %g s, all of settle.time's %ld: "
+                  "at least one step must be damped (a shorter free_time)",
+                  s.free_time, std::lround(s.free_time / step), step, steps);
+    r.fail("free_time", r.path("free_time") + what);
+  }
 }
 
 void readMethod(const TableReader& top, MethodConfig& m) {
@@ -225,6 +235,17 @@ void readMethod(const TableReader& top, MethodConfig& m) {
   m.wall_surface = r.choice("wall_surface", m.wall_surface, {"npcd", "pnd"});
   m.surface_hysteresis = r.number("surface_hysteresis", m.surface_hysteresis, in(0.0, 0.2, "[]"));
   m.surface_band = r.number("surface_band", m.surface_band, in(0.0, 0.1, "[]"));
+  // Below pnd0 as well: a band reaching it would take in submerged particles (a wall
+  // particle under wall_surface = "pnd", which has no centroid test, sits at pnd ≈ pnd0).
+  if (m.surface_band > 0.0 && m.surface_beta + m.surface_band >= 1.0) {
+    char what[256];
+    std::snprintf(what, sizeof what,
+                  " = %g with surface_beta = %g reaches pnd0 (beta + band = %g): the band must "
+                  "end below 1, surface_band < 1 - surface_beta = %g",
+                  m.surface_band, m.surface_beta, m.surface_beta + m.surface_band,
+                  1.0 - m.surface_beta);
+    r.fail("surface_band", r.path("surface_band") + what);
+  }
   if (m.surface_band > 0.0 && m.surface_hysteresis > 0.0)
     r.fail("surface_band",
            r.path("surface_band") + " and " + r.path("surface_hysteresis") +

@@ -2,6 +2,7 @@
 // Each gathers from the neighbours of i and writes only entry i.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -111,7 +112,10 @@ std::size_t relaxSurfaceBand(Particles<Dim>& p, const std::vector<double>& pnd, 
     penalty[i] = 0.0;
     const double ratio = pnd[i] / pnd0;
     if (p.surface[i] == 0 || ratio <= beta - band) return;
-    const double s = (beta + band - ratio) / (2.0 * band);
+    // Clamped to [0, 1): within a few ulps of the band's edges the rounded s can fall
+    // outside it, which would make the penalty negative or infinite.
+    const double s = std::max(0.0, (beta + band - ratio) / (2.0 * band));
+    if (s >= 1.0) return;  // at the bottom edge: Dirichlet, the limit of s → 1
     penalty[i] = stiffness * s / (1.0 - s);
     p.surface[i] = 0;
   });

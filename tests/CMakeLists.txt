@@ -113,6 +113,11 @@ add_test(NAME validate_hydrostatic
 # Runs with --threads 2 reserve both cores: OpenMP threads sharing a core spin and crawl.
 set_tests_properties(run_hydrostatic PROPERTIES FIXTURES_SETUP hydrostatic LABELS validation TIMEOUT 900 PROCESSORS 2)
 set_tests_properties(validate_hydrostatic PROPERTIES FIXTURES_REQUIRED hydrostatic LABELS validation)
+# Its growth check on synthetic series: a stationary motion with the runs' correlation is
+# rarely called growing, a rise and an instability are found.
+add_test(NAME speed_trend
+         COMMAND ${SYSTEM_PYTHON} -B ${CMAKE_CURRENT_SOURCE_DIR}/python/test_speed_trend.py)
+set_tests_properties(speed_trend PROPERTIES LABELS unit)
 
 # Dry-bed dam break against Martin & Moyce (1952): the front within 0.3 in Z for T <= 2.5
 # (measured 0.292, docs/validation.md) and the invariants, asserted.
@@ -163,7 +168,7 @@ set_tests_properties(bad_cases PROPERTIES LABELS "unit;reliability" TIMEOUT 300)
 add_test(NAME resume_hydrostatic
          COMMAND ${SYSTEM_PYTHON} -B ${REL_SCRIPTS}/resume.py $<TARGET_FILE:greenmps>
                  ${CMAKE_SOURCE_DIR}/cases/hydrostatic.toml ${REL}/resume-hydrostatic
-                 --set time.end=0.12 --set time.checkpoint_interval=0.04
+                 --set time.end=0.16 --set time.checkpoint_interval=0.04
                  --set time.snapshot_interval=0.02 --set settle.time=0.03
                  --set settle.free_time=0.01 --set method.surface_band=0.01)
 add_test(NAME resume_dam_break_adapt

@@ -144,7 +144,11 @@ def main():
 
     # SIGTERM: the run writes a checkpoint at the signal and stops with 130.
     out = os.path.join(work, "sigterm")
-    rc, err = stop_after_checkpoint(cmd(out), out, signal.SIGTERM, 0.3)
+    # A settled run's first checkpoint is its t = 0, written before its first step: the signal
+    # comes after the next one, so that the resume starts past step 0.
+    settles = any(a.startswith("settle.time=") and float(a.split("=")[1]) > 0 for a in extra)
+    first = 2 if settles else 1
+    rc, err = stop_after_checkpoint(cmd(out), out, signal.SIGTERM, 0.3, checkpoints=first)
     print(f"sigterm: exit {rc}, status {status_of(out)}")
     if rc != 130 or status_of(out) != "interrupted":
         print(err)
@@ -160,9 +164,9 @@ def main():
 
     # kill -9: nothing is written at the kill; series rows past the checkpoint are dropped.
     out = os.path.join(work, "kill9")
-    # After the second checkpoint, so that the resume starts past the run's first step (a
-    # settled run's first checkpoint is its t = 0) and rows past the checkpoint are dropped.
-    rc, _ = stop_after_checkpoint(cmd(out), out, signal.SIGKILL, 0.3, checkpoints=2)
+    # After a checkpoint past the first (and past t = 0 when settled), so that rows past it are
+    # written and dropped at the resume.
+    rc, _ = stop_after_checkpoint(cmd(out), out, signal.SIGKILL, 0.3, checkpoints=first + 1)
     series = sorted(os.listdir(os.path.join(out, "series")))
     before = rows(os.path.join(out, "series", series[0]))
     print(f"kill -9: exit {rc}, status {status_of(out)}, {series[0]} has {before} rows")

@@ -722,14 +722,17 @@ std::vector<std::int32_t> identityOrder(std::size_t n) {
 // method.surface_band: the penalty k s/(1 − s) on one particle's diagonal takes its pressure
 // from the sharp test's unknown (s = 0, bit for bit) to its Dirichlet 0 (s → 1), and the other
 // pressures to the solve with that particle Dirichlet. A lattice block with its top row
-// Dirichlet, b = 1: the matrix is an M-matrix (positive diagonal, negative off-diagonal,
-// diagonally dominant), so its solution is positive and falls in every entry as a diagonal
-// grows (a theorem, checked here strictly). At s = 1 − 1e-4 the penalty is 1e4 k against a
-// diagonal of about k + the shift, so the particle keeps < 1e-3 of its pressure and the others
-// come within 1e-3 of the Dirichlet solve (CG to 1e-12).
+// Dirichlet (and the bottom row, so that the band particle's row is not its particle index),
+// b = 1: the matrix is an M-matrix (positive diagonal, negative off-diagonal, diagonally
+// dominant), so its solution is positive and falls in every entry as a diagonal grows (a
+// theorem: the band particle strictly, every other entry to the solve's 1e-9 relative). At
+// s = 1 − 1e-4 the penalty is 1e4 k against a diagonal of about k + the shift, so the
+// particle keeps < 1e-3 of its pressure and the others come within 1e-3 of the Dirichlet
+// solve (CG to 1e-12).
 TEST(Ppe, BandPenaltyTakesAPressureFromItsUnknownToTheDirichletZero) {
   LatticePpe f(20, 12, identityOrder(240));
   for (std::size_t i = 11 * 20; i < 240; ++i) f.p.surface[i] = 1;
+  for (std::size_t i = 0; i < 20; ++i) f.p.surface[i] = 1;
   const std::size_t band_particle = 10 * 20 + 9;  // just below the Dirichlet row
   const double k = 2.0 * 2 / f.coef.lambda0;
   auto solve = [&](double s, bool dirichlet) {
@@ -755,18 +758,21 @@ TEST(Ppe, BandPenaltyTakesAPressureFromItsUnknownToTheDirichletZero) {
   assemblePpeMatrix(f.p, f.nl, f.unknown_of, f.particle_of, f.coef, plain);
   std::vector<double> b(plain.rows, 1.0), x(plain.rows, 0.0);
   CgWorkspace w;
-  solveCg(plain, b, x, 1e-12, 5000, "jacobi", w);
+  ASSERT_TRUE(solveCg(plain, b, x, 1e-12, 5000, "jacobi", w).converged);
+  ASSERT_NE(f.unknown_of[band_particle], static_cast<std::int32_t>(band_particle));
   const std::vector<double> open = solve(0.0, false);
   ASSERT_EQ(open[band_particle], x[static_cast<std::size_t>(f.unknown_of[band_particle])]);
   ASSERT_GT(open[band_particle], 0.0);
   const std::vector<double> dirichlet = solve(0.0, true);
-  double before = open[band_particle];
-  std::vector<double> last;
+  std::vector<double> before = open, last;
+  const double top = *std::max_element(open.begin(), open.end());
   for (const double s : {0.25, 0.5, 0.75, 0.99, 1.0 - 1e-4}) {
     last = solve(s, false);
     EXPECT_GT(last[band_particle], 0.0) << s;
-    EXPECT_LT(last[band_particle], before) << s;
-    before = last[band_particle];
+    EXPECT_LT(last[band_particle], before[band_particle]) << s;
+    for (std::size_t i = 0; i < f.p.size(); ++i)
+      ASSERT_LE(last[i], before[i] + 1e-9 * top) << "particle " << i << ", s = " << s;
+    before = last;
   }
   EXPECT_LT(last[band_particle], 1e-3 * open[band_particle]);
   double worst = 0.0, scale = 0.0;
@@ -776,6 +782,84 @@ TEST(Ppe, BandPenaltyTakesAPressureFromItsUnknownToTheDirichletZero) {
     scale = std::max(scale, std::abs(dirichlet[i]));
   }
   EXPECT_LT(worst, 1e-3 * scale);
+}
+
+// The solver's wiring of method.surface_band: a surface-row particle lowered until its pnd is
+// in the band's lower half (β − ε, β), where the sharp test makes it Dirichlet, keeps an
+// equation (one unknown more than with the sharp test), and its PPE diagonal is the
+// Laplacian's plus k s/(1 − s), k = 2d/λ0, s = 3/4. At rest and without
+// gravity the predictor leaves every particle where it is, so the matrix is assembled at the
+// positions set here; the expected diagonal is summed over them by brute force (the float
+// entries and the double Dirichlet terms, 1e-6 relative for the float rounding of ~50 entries).
+TEST(Ppe, SolverGivesABandParticleAnEquationWithItsPenalty) {
+  CaseConfig c = test::tankCase(0.1, 0.04, 0.06, 0.005);
+  c.physics.gravity = {0.0, 0.0};
+  c.method.particle_order = "input";  // no reordering: particle indices stay as set here
+  const double l0 = c.particles.spacing, beta = c.method.surface_beta, band = 0.01;
+  Particles<2> p = buildParticles(c);
+  // The fluid particle at the top of the middle column, lowered into the row below until its
+  // pnd over r_e,small is at β − ε/2 (s = 3/4): bisection on the lowering.
+  std::size_t top = p.size();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.kind[i] == Kind::fluid && std::abs(p.position[i][0] - 0.0475) < 1e-9 &&
+        (top == p.size() || p.position[i][1] > p.position[top][1]))
+      top = i;
+  ASSERT_LT(top, p.size());
+  const double re = c.method.re_small * l0;
+  const double pnd0 = latticeConstants<2>(re, l0).pnd0;
+  const double y0 = p.position[top][1];
+  auto ratioAt = [&](double drop) {
+    Particles<2> q = p;
+    q.position[top][1] = y0 - drop;
+    NeighborList<2> nl(re, 0.0);
+    nl.build(q);
+    std::vector<double> pnd;
+    computePnd(q, nl, re, pnd);
+    return pnd[top] / pnd0;
+  };
+  double lo = 0.0, hi = 0.6 * l0;  // the ratio rises as the particle sinks into the row below
+  ASSERT_LT(ratioAt(lo), beta - 0.5 * band);
+  ASSERT_GT(ratioAt(hi), beta - 0.5 * band);
+  for (int k = 0; k < 40; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (ratioAt(mid) < beta - 0.5 * band ? lo : hi) = mid;
+  }
+  p.position[top][1] = y0 - 0.5 * (lo + hi);
+  const double ratio = ratioAt(0.5 * (lo + hi));
+  ASSERT_NEAR(ratio, beta - 0.5 * band, 1e-9);
+
+  auto stepWith = [&](double eps, Particles<2>& q) {
+    CaseConfig cc = c;
+    cc.method.surface_band = eps;
+    MpsSolver<2> solver{cc};
+    solver.initialize(q);
+    solver.step(q, c.time.step);
+    return solver.lastMatrix();
+  };
+  Particles<2> sharp_p = p, band_p = p;
+  const CsrMatrix sharp = stepWith(0.0, sharp_p);
+  const CsrMatrix banded = stepWith(band, band_p);
+  EXPECT_EQ(sharp_p.surface[top], 1);  // the sharp test: pnd below β, Dirichlet
+  EXPECT_EQ(band_p.surface[top], 0);   // the band: an equation
+  EXPECT_EQ(banded.rows, sharp.rows + 1);
+
+  std::vector<std::int32_t> unknown_of, particle_of;
+  numberUnknowns(band_p, unknown_of, particle_of);
+  ASSERT_EQ(particle_of.size(), banded.rows);
+  const auto row = static_cast<std::size_t>(unknown_of[top]);
+  const auto large = latticeConstants<2>(c.method.re_large * l0, l0);
+  const double cw = 2.0 * 2 / (large.lambda0 * large.pnd0);
+  const double re_l = c.method.re_large * l0;
+  double expected = c.method.compressibility * c.physics.density / (c.time.step * c.time.step);
+  for (std::size_t j = 0; j < p.size(); ++j) {
+    if (j == top || p.kind[j] == Kind::dummy) continue;
+    const double r2 = (p.position[j] - p.position[top]).squaredNorm();
+    if (r2 < re_l * re_l) expected += cw * weightFromSquared(r2, re_l);
+  }
+  const double s = 0.75;
+  const double penalty = 2.0 * 2 / large.lambda0 * s / (1.0 - s);
+  EXPECT_NEAR(banded.diag[row], expected + penalty, 1e-6 * (expected + penalty));
+  EXPECT_GT(penalty, 1e-3 * expected);  // the check sees the penalty, not only the rest
 }
 
 // The 16-bit column offsets and the 32-bit columns hold the same matrix, and the SpMV sums a

@@ -2,7 +2,7 @@
 """Hydrostatic validation of a still-water run (SPEC §4, §6; issue: hydrostatic case).
 
 Usage: hydrostatic.py RUN_DIR [--depth 0.12] [--width 0.5] [--probe-y 0.01] [--after 0.5]
-                      [--table OUT.md] [--plot OUT.png]
+                      [--end T] [--table OUT.md] [--plot OUT.png]
 
 Checks, over t >= after (time means of the 1 ms series):
   pressure_bottom within 3 % of rho g (H - y_probe);
@@ -10,7 +10,8 @@ Checks, over t >= after (time means of the 1 ms series):
   floor Fy within 3 % of -rho g H * width;
   max fluid speed (log.txt) below 1 % of sqrt(g H), and not growing: the least-squares
   trend of ln(largest speed per 0.05 s window) over t >= after has no significant rise
-  (its slope minus two standard errors is not above 0; speed_trend below says why);
+  (its slope minus two standard errors, widened for the windows' correlation, is not above
+  0; speed_trend below says why; a run with under 10 windows is not tested and fails);
 and reports the pressure smoothness: the standard deviation of pressure among fluid
 particles at equal depth (rows of the final snapshot), relative to rho g H.
 """
@@ -24,9 +25,9 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from series import read_series  # noqa: E402
 
 
-def mean_after(path, column, after):
+def mean_after(path, column, after, until=float("inf")):
     _, cols = read_series(path)
-    vals = [v for t, v in zip(cols[0], cols[column]) if t >= after]
+    vals = [v for t, v in zip(cols[0], cols[column]) if after <= t <= until]
     return sum(vals) / len(vals), min(vals), max(vals)
 
 
@@ -42,18 +43,28 @@ def log_speeds(path):
     return ts, speeds
 
 
-def speed_trend(ts, speeds, after, width=0.05):
+MIN_WINDOWS = 10  # fewer (a run under 1 s after `after`) and the trend is not tested
+
+
+def speed_trend(ts, speeds, after, width=0.05, end=None):
     """Growth of the largest fluid speed: the least-squares line through ln(max per window).
 
-    Returns (slope b [1/s], its standard error, number of windows). The largest speed of
-    still water is the extreme of a noisy field: two maxima (the last quarter's against the
-    first's, the check used before 2026-12-24) differ either way by chance, and a stationary
-    motion 'grows' by that test about half the time. A trend fitted to every window's
-    maximum tells a rise from that scatter: growing means b - 2 se > 0 (a rise at about 95 %
-    confidence). Only whole windows count."""
-    end = ts[-1]
+    Returns (slope b [1/s], its standard error se, number of windows). Growing means
+    b - 2 se > 0. The largest speed of still water is the extreme of a noisy field: two
+    maxima (the last quarter's against the first's, the check used before 2026-12-24)
+    differ either way by chance, and a motion that does not change 'grows' by that test
+    about half the time; a line through every window's maximum tells a rise from that
+    scatter. The windows' maxima are correlated (lag-one correlation 0.25-0.7 at 0.05 s in
+    the runs of docs/validation.md, a correlation time of 0.04-0.14 s), which the plain
+    least-squares se ignores: it called a stationary AR(1) series of that kind growing in
+    10-15 % of draws. se is therefore widened by sqrt((1 + r) / (1 - r)), r the lag-one
+    correlation of the residuals (0 <= r <= 0.9), the AR(1) correction of a trend's
+    variance: tests/python/test_speed_trend.py measures its false 'growing' rate on such
+    series and that it finds a real rise. Only whole windows up to `end` (default: the
+    last time) count; a window with no positive speed is left out."""
+    end = ts[-1] if end is None else end
     n_full = int((end - after) / width + 1e-9)
-    peaks = [0.0] * n_full
+    peaks = [0.0] * max(n_full, 0)
     for t, v in zip(ts, speeds):
         k = int((t - after) / width) if t >= after else -1
         if 0 <= k < n_full:
@@ -66,8 +77,11 @@ def speed_trend(ts, speeds, after, width=0.05):
     my = sum(y for _, y in pts) / n
     sxx = sum((x - mx) ** 2 for x, _ in pts)
     b = sum((x - mx) * (y - my) for x, y in pts) / sxx
-    res = sum((y - my - b * (x - mx)) ** 2 for x, y in pts)
-    return b, math.sqrt(res / (n - 2) / sxx), n
+    e = [y - my - b * (x - mx) for x, y in pts]
+    res = sum(v * v for v in e)
+    r = sum(e[k] * e[k + 1] for k in range(n - 1)) / res if res > 0 else 0.0
+    r = min(max(r, 0.0), 0.9)
+    return b, math.sqrt(res / (n - 2) / sxx * (1 + r) / (1 - r)), n
 
 
 def row_spread(run_dir, rho_g_h):
@@ -115,6 +129,8 @@ def main():
     ap.add_argument("--width", type=float, default=0.5)
     ap.add_argument("--probe-y", type=float, default=0.01)
     ap.add_argument("--after", type=float, default=0.5)
+    ap.add_argument("--end", type=float, default=float("inf"),
+                    help="check the run as if it had ended at END s (a window of a longer run)")
     ap.add_argument("--rho", type=float, default=1001.0)
     ap.add_argument("--g", type=float, default=9.81)
     ap.add_argument("--table")
@@ -130,14 +146,15 @@ def main():
         err = abs(value - expected) / abs(expected)
         checks.append((name, value, expected, err, tol, err <= tol))
 
-    p_mean, p_lo, p_hi = mean_after(os.path.join(s, "pressure_bottom.csv"), 1, a.after)
+    p_mean, p_lo, p_hi = mean_after(os.path.join(s, "pressure_bottom.csv"), 1, a.after, a.end)
     check("pressure_bottom p [Pa]", p_mean, rho * g * (H - a.probe_y), 0.03)
-    fx, _, _ = mean_after(os.path.join(s, "wall_right.csv"), 1, a.after)
+    fx, _, _ = mean_after(os.path.join(s, "wall_right.csv"), 1, a.after, a.end)
     check("wall_right Fx [N/m]", fx, rho * g * H * H / 2, 0.05)
-    fy, _, _ = mean_after(os.path.join(s, "floor.csv"), 2, a.after)
+    fy, _, _ = mean_after(os.path.join(s, "floor.csv"), 2, a.after, a.end)
     check("floor Fy [N/m]", fy, -rho * g * H * a.width, 0.03)
 
     ts, speeds = log_speeds(os.path.join(a.run_dir, "log.txt"))
+    ts, speeds = zip(*[(t, v) for t, v in zip(ts, speeds) if t <= a.end])
     settled = [(t, v) for t, v in zip(ts, speeds) if t >= a.after]
     vmax = max(v for _, v in settled)
     limit = 0.01 * math.sqrt(g * H)
@@ -153,14 +170,15 @@ def main():
                      f"{100 * err:.2f} % | {100 * tol:.0f} % | {'pass' if ok else 'FAIL'} |")
     ok_speed = vmax < limit
     slope, se, windows = speed_trend(ts, speeds, a.after)
-    ok_growth = slope - 2 * se <= 0
+    tested = windows >= MIN_WINDOWS
+    ok_growth = tested and slope - 2 * se <= 0
     lines.append(f"| max fluid speed [m/s], t >= {a.after} s | {vmax:.3g} | < {limit:.3g} "
                  f"(1 % of sqrt(gH)) | | | {'pass' if ok_speed else 'FAIL'} |")
     g_lo, g_hi = (math.exp((slope + k * se) * span) for k in (-2, 2))
     lines.append(f"| max speed trend over t >= {a.after} s ({windows} windows of 0.05 s): "
                  f"factor over the {span:.3g} s | {math.exp(slope * span):.3g} "
                  f"(95 %: {g_lo:.3g} .. {g_hi:.3g}) | not growing (low end <= 1) | | | "
-                 f"{'pass' if ok_growth else 'FAIL'} |")
+                 f"{'pass' if ok_growth else 'FAIL' if tested else 'not tested: too short'} |")
     lines.append(f"| max speed, first vs last quarter [m/s] | {first:.3g} vs {last:.3g} | "
                  f"(reported) | | | |")
     lines.append(f"| pressure std at equal depth / (rho g H), worst of {rows} rows | "
