@@ -180,6 +180,15 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
         config.settleTime(), config.settleSteps(), config.settle.damping_time,
         free > 0 ? ("; the last " + std::to_string(free) + " undamped").c_str() : "");
   }
+  // The method's departures from the defaults, so that a case's choices beyond the paper's
+  // (and its own non-default ones) are seen before a run.
+  const std::vector<std::string> changes = greenmps::methodChanges(config.method);
+  std::string changed;
+  for (const auto& change : changes) changed += (changed.empty() ? "" : ", ") + change;
+  std::printf("method: %s\n",
+              changes.empty()
+                  ? "the defaults (docs/case-format.md)"
+                  : ("differs from the defaults (docs/case-format.md): " + changed).c_str());
   // The names, which --set addresses (probe.NAME.KEY=VALUE), the generated ones included.
   auto names = [](const char* what, const auto& elements) {
     std::string list;

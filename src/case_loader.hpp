@@ -37,6 +37,11 @@ CaseConfig loadCaseFromString(std::string_view text, const std::string& source_n
 /// back into an equal CaseConfig.
 std::string caseToToml(const CaseConfig& config);
 
+/// The [method] keys whose values differ from the defaults (MethodConfig{}), as caseToToml
+/// writes them ("surface_band = 0.01", in its order): what `check` lists as the method's
+/// departures from the paper's choices and the documented defaults.
+std::vector<std::string> methodChanges(const MethodConfig& method);
+
 /// The [[fluid]], [[body]] and [[probe]] elements of caseToToml, alone.
 std::string elementsToToml(const std::vector<FluidRegion>& fluids, const std::vector<Body>& bodies,
                            const std::vector<ProbeConfig>& probes);

@@ -2,6 +2,7 @@
 // Written by hand rather than by toml++'s formatter, which sorts keys alphabetically and (as
 // built for Debian) prints doubles with 17 digits (0.0018749999999999999); std::to_chars gives
 // the shortest text that reads back exactly.
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
 
@@ -129,6 +130,24 @@ void writeProbe(std::ostream& os, const ProbeConfig& p) {
 }
 
 }  // namespace
+
+std::vector<std::string> methodChanges(const MethodConfig& method) {
+  auto lines = [](const MethodConfig& m) {
+    std::ostringstream os;
+    writeMethod(os, m);
+    std::vector<std::string> out;
+    std::istringstream in(os.str());
+    for (std::string line; std::getline(in, line);)
+      if (!line.empty() && line.front() != '[') out.push_back(line);
+    return out;
+  };
+  const std::vector<std::string> defaults = lines(MethodConfig{});
+  std::vector<std::string> changed;
+  for (const std::string& line : lines(method))
+    if (std::find(defaults.begin(), defaults.end(), line) == defaults.end())
+      changed.push_back(line);
+  return changed;
+}
 
 std::string caseToToml(const CaseConfig& c) {
   std::ostringstream os;

@@ -95,6 +95,16 @@ add_test(NAME check_settle
                  --set settle.free_time=2 --out ${VAL}/check/settle)
 set_tests_properties(check_settle PROPERTIES LABELS validation
                      PASS_REGULAR_EXPRESSION "settle: 6 s before t = 0 \\(30000 steps of dt, velocities damped, tau = 0.2 s; the last 10000 undamped\\).*1.78e\\+08 particle-steps")
+# check lists the [method] keys that differ from the defaults, and says when none does.
+add_test(NAME check_method_defaults
+         COMMAND greenmps check ${CMAKE_SOURCE_DIR}/cases/hydrostatic.toml --out ${VAL}/check/method-defaults)
+set_tests_properties(check_method_defaults PROPERTIES LABELS validation
+                     PASS_REGULAR_EXPRESSION "\nmethod: the defaults \\(docs/case-format.md\\)\n")
+add_test(NAME check_method_changes
+         COMMAND greenmps check ${CMAKE_SOURCE_DIR}/cases/hydrostatic.toml --set method.surface_band=0.01
+                 --set method.collision=none --out ${VAL}/check/method-changes)
+set_tests_properties(check_method_changes PROPERTIES LABELS validation
+                     PASS_REGULAR_EXPRESSION "\nmethod: differs from the defaults \\(docs/case-format.md\\): surface_band = 0.01, collision = \"none\"\n")
 add_test(NAME check_set_unknown_generated_probe
          COMMAND greenmps check ${CMAKE_SOURCE_DIR}/cases/green-water/c4-none.toml
                  --set probe.c0.radius=3 --out ${VAL}/check/set-unknown-generated-probe)

@@ -919,6 +919,17 @@ TEST(CaseLoader, SettleIsWrittenOnlyWhenOnAndCountsWholeSteps) {
   EXPECT_EQ(loadCaseFromString(kMinimal, "min.toml", {"settle.free_time=5"}).settleSteps(), 0);
 }
 
+// check's method line: the keys that differ from MethodConfig{}, as the case as run writes them,
+// in its order; none for the defaults.
+TEST(CaseLoader, MethodChangesListTheKeysOffTheirDefaults) {
+  EXPECT_TRUE(methodChanges(MethodConfig{}).empty());
+  EXPECT_TRUE(methodChanges(loadCaseFromString(kMinimal, "min.toml").method).empty());
+  const CaseConfig c = loadCaseFromString(
+      kMinimal, "min.toml", {"method.pressure_gradient=min", "method.surface_band=0.015"});
+  EXPECT_EQ(methodChanges(c.method),
+            (std::vector<std::string>{"pressure_gradient = \"min\"", "surface_band = 0.015"}));
+}
+
 // method.surface_band, like [settle], is written into the run's case.toml only when on (an
 // earlier run folder reads as the same case), and reads back as written.
 TEST(CaseLoader, SurfaceBandIsWrittenOnlyWhenOn) {
