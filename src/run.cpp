@@ -591,6 +591,9 @@ bool RunLoop::settle() {
   steps_wall0_ = omp_get_wtime();
   const std::size_t fastest = fastestFluid<2>(p_);
   const double speed = fastest < p_.size() ? p_.velocity[fastest].norm() : 0.0;
+  // The run's first step follows the settled motion: "adapt" sizes it, and the speed-jump
+  // guard compares it, with the speed left at t = 0 (as after any step of the run).
+  st_.last_speed = speed;
   log_ << "# settled for " << config_.settleTime() << " s before t = 0 (" << steps
        << " steps, fluid velocities damped by exp(-dt/" << config_.settle.damping_time << " s) each"
        << (damped < steps ? " of the first " + std::to_string(damped) + " steps, the rest free"

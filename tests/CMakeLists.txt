@@ -155,7 +155,9 @@ set_tests_properties(determinism_hydrostatic determinism_dam_break PROPERTIES LA
 
 # [settle] against its closed form: a blob translating without gravity keeps its mean velocity
 # u0 exp(-N dt/tau) and displacement to rounding (the forces between particles cancel in pairs),
-# and with the last M steps free (settle.free_time) u0 exp(-(N - M) dt/tau).
+# and with the last M steps free (settle.free_time) u0 exp(-(N - M) dt/tau); with
+# courant_action = "adapt" the settling keeps the fixed step and the run adapts from its first
+# step after t = 0.
 add_test(NAME settle_translation
          COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/settle.py $<TARGET_FILE:greenmps>
                  ${VAL}/settle-translation)

@@ -11,7 +11,9 @@ forces are pairwise equal and opposite (the "sum" gradient, the viscous Laplacia
 collisions alike), so the mean is the closed form to rounding. After t = 0 nothing is damped:
 the mean velocity stays u0 f^N. A second run leaves the last M of the N steps undamped
 (settle.free_time): the mean velocity is then u0 f^(N-M) and the displacement
-dt u0 [(1 - f^(N-M)) / (1 - f) + M f^(N-M)]. Checks, for each run, on check's initial.vtu,
+dt u0 [(1 - f^(N-M)) / (1 - f) + M f^(N-M)]. A third, the second with
+time.courant_action = "adapt" and a Courant limit the settling exceeds, must settle at the
+fixed step all the same (the same closed form) and adapt its dt only after t = 0. Checks, for each run, on check's initial.vtu,
 the run's t = 0 and last snapshots and log.txt:
   - the mean velocity at t = 0 within 1e-9 relative of u0 f^N (rounding),
   - the mean displacement at t = 0 within 1e-6 relative of the closed form (positions are
@@ -33,6 +35,10 @@ from vtk.util.numpy_support import vtk_to_numpy
 
 U0, DT, TAU, T_SETTLE = 0.1, 1e-3, 0.02, 0.05
 FREE_STEPS = 20  # of the 50: the second run's settle.free_time = 0.02 s
+# The third run adapts dt: the settling's Courant number (up to u0 DT / l0 = 0.01) is far
+# above this limit, so a settling that adapted would break the closed form; the run after
+# t = 0 (u about 0.022 m/s, C = 0.0022) must adapt.
+COURANT_MAX = 0.001
 CASE = f"""
 [case]
 name = "settle-translation"
@@ -122,6 +128,17 @@ def check_run(work, out, n, free):
     return failures
 
 
+def check_adapted(out):
+    """With courant_action = "adapt" the settling keeps time.step (check_run's closed form holds
+    for it), and the run after t = 0 adapts: its fluid leaves the settling faster than
+    COURANT_MAX l0 / DT, so every step's dt in log.txt is below DT."""
+    with open(os.path.join(out, "log.txt")) as fh:
+        dts = [float(line.split()[2]) for line in fh if not line.startswith("#")]
+    print(f"adapt: {len(dts)} steps after t = 0, dt {min(dts):.4g}..{max(dts):.4g} s "
+          f"(time.step {DT} s)")
+    return [] if dts and max(dts) < DT else ["adapt: the run after t = 0 did not adapt its dt"]
+
+
 def main():
     if len(sys.argv) != 3:
         print(__doc__)
@@ -139,16 +156,20 @@ def main():
         return 1
     failures = []
     n = round(T_SETTLE / DT)
-    for free in (0, FREE_STEPS):
-        out = os.path.join(work, f"run-free{free}")
+    adapt = ["--set", "time.courant_action=adapt", "--set", f"time.courant_max={COURANT_MAX}"]
+    for name, free, more in (("free0", 0, []), (f"free{FREE_STEPS}", FREE_STEPS, []),
+                             ("adapt", FREE_STEPS, adapt)):
+        out = os.path.join(work, f"run-{name}")
         r = subprocess.run([exe, "run", case, "--out", out, "--threads", "1", "--set",
-                            f"settle.free_time={free * DT}"],
+                            f"settle.free_time={free * DT}"] + more,
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                            timeout=120)
         if r.returncode != 0:
             print(r.stdout, r.stderr)
             return 1
         failures += check_run(work, out, n, free)
+        if more:
+            failures += check_adapted(out)
     for msg in failures:
         print("FAIL", msg)
     print("PASS" if not failures else "FAIL")
