@@ -551,6 +551,7 @@ bool RunLoop::settle() {
   const double wall_start = omp_get_wtime();
   long unconverged = 0;
   settling_ = true;
+  double last_settle_note = wall_start;
   for (long k = 1; k <= steps; ++k) {
     const double t = -static_cast<double>(steps - k) * dt;  // at the end of this step
     if (g_signal.load() != 0) {
@@ -577,6 +578,13 @@ bool RunLoop::settle() {
         !removeLeavers(t))
       return false;
     const double now = omp_get_wtime();
+    // log.txt has no step line before t = 0: a note every 10 s of wall time says how far the
+    // settling is (a study's progress reads it, loggedTime), and the last is flushed.
+    if (now - last_settle_note > 10.0) {
+      last_settle_note = now;
+      log_ << "# settling: t = " << t << " s, step " << k << " of " << steps << "\n";
+      flushLog();
+    }
     if (options_.progress && now - last_progress_ > (tty_ ? 0.5 : 10.0)) {
       last_progress_ = now;
       const double eta =

@@ -84,10 +84,14 @@ int runReport(const std::vector<std::string>& dirs, const std::string& out);
 /// A member's run folder: <output>/<member name>.
 std::filesystem::path memberFolder(const Study& study, const StudyMember& member);
 
-/// The share of a member's steps done once its log has reached simulated time `logged`: the
-/// settling before t = 0 ([settle]) counts as done once the log has a step line (t > 0), and
-/// is unknown, so 0, before.
+/// The share of a member's steps done once its log has reached simulated time `logged`
+/// (loggedTime): the settling before t = 0 ([settle]) from its notes (logged < 0) and as
+/// done once the log has a step line (logged > 0); 0 when the log has neither.
 double doneFraction(const CaseConfig& config, double logged);
+
+/// Simulated time reached by a running member: the last step line of its log.txt, or while
+/// it settles the last "# settling: t = T s" note (T < 0); 0 when there is neither.
+double loggedTime(const std::filesystem::path& log);
 
 /// The "status" of a run folder's provenance.json ("" when absent or unreadable), and its
 /// "reason" into `reason` when given.

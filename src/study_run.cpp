@@ -39,8 +39,36 @@ namespace fs = std::filesystem;
 double doneFraction(const CaseConfig& config, double logged) {
   const double settle = config.settleTime();
   const double total = settle + config.time.end;
-  if (total <= 0.0 || logged <= 0.0) return 0.0;
-  return std::min(1.0, (settle + logged) / total);
+  if (total <= 0.0 || logged == 0.0) return 0.0;
+  return std::clamp((settle + logged) / total, 0.0, 1.0);
+}
+
+double loggedTime(const fs::path& log) {
+  std::ifstream in(log, std::ios::binary | std::ios::ate);
+  if (!in) return 0.0;
+  const std::streamoff size = in.tellg();
+  const std::streamoff from = std::max<std::streamoff>(0, size - 4096);
+  in.seekg(from);
+  std::string tail(static_cast<std::size_t>(size - from), '\0');
+  in.read(tail.data(), static_cast<std::streamsize>(tail.size()));
+  double t = 0.0;
+  std::istringstream lines(tail);
+  std::string line;
+  const std::string settling = "# settling: t = ";
+  while (std::getline(lines, line)) {
+    if (line.compare(0, settling.size(), settling) == 0) {
+      std::istringstream fields(line.substr(settling.size()));
+      double time = 0.0;
+      if (fields >> time) t = time;
+      continue;
+    }
+    if (line.empty() || !std::isdigit(static_cast<unsigned char>(line[0]))) continue;
+    std::istringstream fields(line);
+    long step = 0;
+    double time = 0.0;
+    if (fields >> step >> time) t = time;
+  }
+  return t;
 }
 
 namespace {
@@ -60,28 +88,6 @@ std::string clock(double seconds) {
     std::snprintf(buf, sizeof buf, "%ldm%02lds", s / 60, s % 60);
   }
   return buf;
-}
-
-/// Simulated time reached by a running member: the last step line of its log.txt.
-double loggedTime(const fs::path& log) {
-  std::ifstream in(log, std::ios::binary | std::ios::ate);
-  if (!in) return 0.0;
-  const std::streamoff size = in.tellg();
-  const std::streamoff from = std::max<std::streamoff>(0, size - 4096);
-  in.seekg(from);
-  std::string tail(static_cast<std::size_t>(size - from), '\0');
-  in.read(tail.data(), static_cast<std::streamsize>(tail.size()));
-  double t = 0.0;
-  std::istringstream lines(tail);
-  std::string line;
-  while (std::getline(lines, line)) {
-    if (line.empty() || !std::isdigit(static_cast<unsigned char>(line[0]))) continue;
-    std::istringstream fields(line);
-    long step = 0;
-    double time = 0.0;
-    if (fields >> step >> time) t = time;
-  }
-  return t;
 }
 
 /// study.json: the study and each member's state. Processes of one study can run side by side

@@ -25,6 +25,33 @@ Study parse(const std::string& body) {
 // The progress line's share of a member done: simulated time over the end, with a settling
 // before t = 0 counted as done once the log has a step line (hand values: 6 s of settling
 // and 0.5 s of a 2 s run are 6.5 of 8 s).
+// While a member settles, its log's "# settling: t = T s" notes are its progress (T < 0); the
+// step lines after t = 0 take over.
+TEST(Study, LoggedTimeReadsTheSettlingNotesThenTheSteps) {
+  const fs::path dir = fs::temp_directory_path() / "greenmps-test-logged-time";
+  fs::create_directories(dir);
+  const fs::path log = dir / "log.txt";
+  EXPECT_EQ(loggedTime(dir / "none.txt"), 0.0);
+  {
+    std::ofstream out(log);
+    out << "# greenmps run of case.toml\n# columns: step time[s] dt[s]\n";
+  }
+  EXPECT_EQ(loggedTime(log), 0.0);
+  {
+    std::ofstream out(log, std::ios::app);
+    out << "# settling: t = -4.5 s, step 7500 of 30000\n"
+        << "# settling: t = -2.25 s, step 18750 of 30000\n";
+  }
+  EXPECT_EQ(loggedTime(log), -2.25);
+  {
+    std::ofstream out(log, std::ios::app);
+    out << "# settled for 6 s before t = 0 (30000 steps, ...)\n"
+        << "1 2.000000e-04 2.000000e-04 12 5e-09 3900 120 1e-03 1e-04\n";
+  }
+  EXPECT_EQ(loggedTime(log), 2e-4);
+  fs::remove_all(dir);
+}
+
 TEST(Study, DoneFractionCountsTheSettlingOnceTheRunHasStarted) {
   CaseConfig c;
   c.time.step = 1e-3;
@@ -33,7 +60,8 @@ TEST(Study, DoneFractionCountsTheSettlingOnceTheRunHasStarted) {
   EXPECT_DOUBLE_EQ(doneFraction(c, 0.5), 0.25);
   EXPECT_EQ(doneFraction(c, 3.0), 1.0);
   c.settle.time = 6.0;
-  EXPECT_EQ(doneFraction(c, 0.0), 0.0);  // settling, or not started: not known
+  EXPECT_EQ(doneFraction(c, 0.0), 0.0);                // no note yet, or not started: not known
+  EXPECT_DOUBLE_EQ(doneFraction(c, -4.5), 1.5 / 8.0);  // settling: its note at t = -4.5 s
   EXPECT_DOUBLE_EQ(doneFraction(c, 0.5), 6.5 / 8.0);
   EXPECT_EQ(doneFraction(c, 2.0), 1.0);
 }
