@@ -94,6 +94,11 @@ struct SettleConfig {
   // [s]: the last part of the settling runs undamped, so that the run starts from the motion
   // the method keeps rather than from the damped state (0: damped to the end).
   double free_time = 0.0;
+
+  /// Steps of settling at `step` (time rounded to whole steps, at least one; 0 = none).
+  long steps(double step) const { return time > 0.0 ? std::max(1L, std::lround(time / step)) : 0L; }
+  /// Of those, the last ones left undamped (free_time rounded to whole steps).
+  long freeSteps(double step) const { return std::lround(free_time / step); }
 };
 
 struct PhysicsConfig {
@@ -232,16 +237,14 @@ struct CaseConfig {
   std::optional<GreenWaterConfig> green_water;
 
   /// Steps of settling before t = 0, each of time.step (settle.time rounded to a whole step).
-  long settleSteps() const {
-    return settle.time > 0.0 ? std::max(1L, std::lround(settle.time / time.step)) : 0L;
-  }
+  long settleSteps() const { return settle.steps(time.step); }
   /// The simulated time of those steps [s]: the run's solver starts at −settleTime().
   double settleTime() const { return static_cast<double>(settleSteps()) * time.step; }
   /// The first of them whose velocities are damped (settle.free_time leaves the rest free).
   long settleDampedSteps() const {
     const long steps = settleSteps();
     if (steps == 0) return 0;  // free_time is unused without settling (and may be anything)
-    return std::max(0L, steps - std::lround(settle.free_time / time.step));
+    return std::max(0L, steps - settle.freeSteps(time.step));
   }
 
   /// Index of the body named `body_name` (its particles' body id), or −1 when there is none.

@@ -199,13 +199,13 @@ void readSettle(const TableReader& top, SettleConfig& s, double step) {
   free_range.hi_name = "settle.time";
   s.free_time = r.number("free_time", s.free_time, free_range);
   // In whole steps too: rounded, a free_time just under time could leave no step damped.
-  const long steps = s.time > 0.0 ? std::max(1L, std::lround(s.time / step)) : 0L;
-  if (s.time > 0.0 && std::lround(s.free_time / step) >= steps) {
+  const long steps = s.steps(step);
+  if (steps > 0 && s.freeSteps(step) >= steps) {
     char what[256];
     std::snprintf(what, sizeof what,
                   " = %g s is %ld whole steps of time.step = %g s, all of settle.time's %ld: "
                   "at least one step must be damped (a shorter free_time)",
-                  s.free_time, std::lround(s.free_time / step), step, steps);
+                  s.free_time, s.freeSteps(step), step, steps);
     r.fail("free_time", r.path("free_time") + what);
   }
 }
