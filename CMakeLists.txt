@@ -70,6 +70,7 @@ add_library(greenmps_core
   src/overrides.cpp
   src/resume.cpp
   src/run.cpp
+  src/run_guards.cpp
   src/folder_lock.cpp
   src/study.cpp
   src/study_run.cpp

@@ -82,6 +82,8 @@ int runVerb(const std::string& case_path, const std::vector<std::string>& overri
                "particles)\n",
                s.status.c_str(), s.steps, s.simulated_time, s.wall_seconds,
                s.particle_steps_per_second, s.particles);
+  for (const std::string& w : s.warnings)
+    std::fprintf(stderr, "greenmps: warning: %s\n", w.c_str());
   if (s.status != "completed") {
     std::fprintf(stderr, "greenmps: run %s: %s (see %s)\n", s.status.c_str(), s.reason.c_str(),
                  (options.out_dir / "log.txt").string().c_str());

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <fstream>
@@ -319,6 +320,26 @@ SeriesWriter::SeriesWriter(SeriesWriter&& other) noexcept
     : file_(std::exchange(other.file_, nullptr)),
       columns_(other.columns_),
       path_(std::move(other.path_)) {}
+
+SeriesReadback readBackSeries(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path.string() + ": cannot open for reading: " + errnoText());
+  SeriesReadback r;
+  std::string line;
+  std::getline(in, line);  // the header
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    ++r.rows;
+    const char* c = line.c_str();
+    char* end = nullptr;
+    r.last_time = std::strtod(c, &end);
+    for (c = end; *c == ','; c = end) {
+      if (std::strtod(c + 1, &end) != 0.0) r.all_zero = false;
+      if (end == c + 1) break;  // not a number: stop at it
+    }
+  }
+  return r;
+}
 
 void SeriesWriter::write(double time, const std::vector<double>& values) {
   if (!file_) throw std::logic_error("SeriesWriter::write on a moved-from writer");

@@ -57,6 +57,16 @@ class SeriesWriter {
   std::filesystem::path path_;  // for the error that names it
 };
 
+/// What a series file holds, read back from it (so that a resumed run counts the rows an
+/// earlier segment wrote): its rows, the last row's time, and whether every value after the
+/// time column is 0, as a probe that read nothing all run writes. Throws if unreadable.
+struct SeriesReadback {
+  std::size_t rows = 0;
+  double last_time = 0.0;
+  bool all_zero = true;
+};
+SeriesReadback readBackSeries(const std::filesystem::path& path);
+
 /// One stretch of a run by one process: the fresh start, or a --resume up to its end or its
 /// interruption. A run resumed n times has n + 1 segments, each with the build that computed it.
 struct RunSegment {

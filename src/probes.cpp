@@ -301,6 +301,25 @@ void checkProbesCanMeasure(const CaseConfig& config, const Particles<2>& p,
   }
 }
 
+std::string silentProbeHint(const ProbeConfig& c) {
+  char num[32];
+  if (c.type == "force")
+    return "no fluid pressed on body \"" + c.body + "\"" +
+           (c.has_region ? " within its region (" + span(c.region_min, c.region_max) + ")" : "");
+  if (c.type == "pressure") {
+    std::snprintf(num, sizeof num, "%.3g", c.radius);
+    return "no " + std::string(c.from == "all" ? "particle" : c.from + " particle") +
+           " within its radius " + num + " l0 of the point " + at(c.point) + " carried a pressure";
+  }
+  if (c.type == "elevation") {
+    std::snprintf(num, sizeof num, "%.4g", c.x);
+    return "no fluid came within its strip around the line x = " + std::string(num) + " m";
+  }
+  if (c.type == "volume")
+    return "no fluid entered its region (" + span(c.region_min, c.region_max) + ")";
+  return "no fluid was left";
+}
+
 template std::unique_ptr<Probe<2>> createProbe<2>(const ProbeConfig&, const CaseConfig&);
 template std::unique_ptr<Probe<3>> createProbe<3>(const ProbeConfig&, const CaseConfig&);
 

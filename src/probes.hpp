@@ -44,4 +44,9 @@ std::unique_ptr<Probe<Dim>> createProbe(const ProbeConfig& config, const CaseCon
 void checkProbesCanMeasure(const CaseConfig& config, const Particles<2>& p,
                            const BuiltBounds& guard);
 
+/// What a probe whose series is 0 in every row (after a run) saw nothing of, for the warning
+/// that says so: what can be placed before a run is checked above, but not where the water
+/// goes (a pressure point above it, a protection it never reaches).
+std::string silentProbeHint(const ProbeConfig& c);
+
 }  // namespace greenmps

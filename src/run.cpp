@@ -1,40 +1,44 @@
 // Run loop: fixed or Courant-adapted Δt, sampling on an exact output schedule, VTU
-// snapshots, checkpoints and --resume, per-step log, progress line, and guards that stop a
-// run with a diagnosis.
-#include "run.hpp"
-
+// snapshots, checkpoints and --resume, per-step log, progress line (the guards and the
+// settling: src/run_guards.cpp).
 #include <omp.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <limits>
-#include <memory>
-#include <optional>
-#include <vector>
 
 #include "case_loader.hpp"
-#include "checkpoint.hpp"
 #include "diagnose.hpp"
-#include "folder_lock.hpp"
 #include "geometry.hpp"
-#include "output.hpp"
 #include "parallel.hpp"
-#include "probes.hpp"
 #include "resume.hpp"
-#include "solver.hpp"
+#include "run_loop.hpp"
 
 namespace greenmps {
 
-namespace {
-
-namespace fs = std::filesystem;
+namespace run_detail {
 
 std::atomic<int> g_signal{0};
+
+std::string formatDuration(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "--:--:--";
+  const long s = std::lround(seconds);
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%02ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);
+  return buf;
+}
+
+std::string format(const char* fmt, double a, double b) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, fmt, a, b);
+  return buf;
+}
+
+namespace {
+
 extern "C" void onSignal(int sig) {
   g_signal.store(sig);
 }
@@ -45,48 +49,6 @@ std::string hostName() {
   return buf;
 }
 
-std::string formatDuration(double seconds) {
-  if (!std::isfinite(seconds) || seconds < 0) return "--:--:--";
-  const long s = std::lround(seconds);
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%02ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);
-  return buf;
-}
-
-std::string format(const char* fmt, double a, double b = 0.0) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, fmt, a, b);
-  return buf;
-}
-
-/// Removes the fluid particles outside [lo, hi]; returns how many (and logs where).
-std::size_t removeOutside(Particles<2>& p, const Vec<2>& lo, const Vec<2>& hi, double time,
-                          std::ostream& log) {
-  std::vector<std::size_t> keep;
-  keep.reserve(p.size());
-  std::size_t removed = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const auto& x = p.position[i];
-    const bool out =
-        p.kind[i] == Kind::fluid &&
-        (!x.allFinite() || (x.array() < lo.array()).any() || (x.array() > hi.array()).any());
-    if (out) {
-      ++removed;
-      log << "# t=" << time << " s: fluid particle id " << p.id[i] << " left the domain at ("
-          << x[0] << ", " << x[1] << ") and was removed\n";
-    } else {
-      keep.push_back(i);
-    }
-  }
-  if (removed == 0) return 0;
-  p.forEachField([&](const char*, auto& field) {
-    for (std::size_t k = 0; k < keep.size(); ++k) field[k] = field[keep[k]];
-    field.resize(keep.size());
-  });
-  p.owned = p.size();
-  return removed;
-}
-
 /// Whether `t` has reached the next multiple of `interval` counted by `next` (within half a
 /// step), advancing `next` past t when it has.
 bool due(double t, double interval, double dt, std::int64_t& next) {
@@ -95,97 +57,7 @@ bool due(double t, double interval, double dt, std::int64_t& next) {
   return true;
 }
 
-/// One run of a case into its folder: opening (fresh or resumed), the step loop with its
-/// schedule and guards, and the closing record. runCase() is construct + run().
-class RunLoop {
- public:
-  RunLoop(const CaseConfig& config, const RunOptions& options);
-  RunSummary run();
-
- private:
-  FolderLock lock_;  // first: DIR/.greenmps.lock is held before anything in DIR is read
-  void openFolder();
-  void buildOrRestore();
-  void writeHeader();
-  void openSeries();
-  void reinitialize(double solver_time, const std::vector<Vec<2>>& list_origin,
-                    const CoarseOperatorState* coarse = nullptr);
-  void sample(double t);
-  void snapshot(double t);
-  void checkpoint(const char* why);
-  /// [settle]: the steps before t = 0, fluid velocities damped, then the clock set to 0;
-  /// false when the run must stop (summary_ says why).
-  bool settle();
-  /// One step with its guards; false when the run must stop (summary_ says why).
-  bool advance();
-  /// Fails the run on a non-finite state `at` ("at t = … s (step N)"), naming the particle.
-  void failNonFinite(const std::string& at);
-  /// Counts a step's PPE failure; true (the run failed) at method.ppe_max_failures in a row,
-  /// the last `last` ("at t = … s, step N").
-  bool tooManyPpeFailures(const StepInfo& info, const std::string& last);
-  /// The positions at the start of a step, by particle id, for a non-finite state's diagnosis.
-  void keepStartPositions();
-  /// Removes the fluid particles outside the domain at t; false (the run failed) once more
-  /// than domain.max_outside_fraction of the fluid has gone.
-  bool removeLeavers(double t);
-  /// The guards on the step just taken; false (and summary_ set) when the run must stop.
-  bool guard(const StepInfo& info, double previous_speed);
-  void keepSchedule(double dt);
-  void progress(double now);
-  void finish(double wall);
-  std::string describeFastest() const;
-  /// Flushes log.txt. A write that failed (a full disk) is said once on stderr and the
-  /// stream made writable again, so that the log goes on, with a line saying so, once it
-  /// can be written: an ofstream would otherwise stay silent for the rest of the run.
-  void flushLog();
-  void fail(std::string reason) {
-    summary_.status = "failed";
-    summary_.reason = std::move(reason);
-    // A fixed step that outran the Courant limit before the failure is the likeliest cause
-    // (docs/study/history.md: C4 at h1/l0 = 64 with the paper's step): name it and the cure.
-    if (tc_.courant_action == "warn" && st_.courant_warnings > 0)
-      summary_.reason += "; before it, the Courant number exceeded time.courant_max = " +
-                         format("%g", tc_.courant_max) + " in " +
-                         std::to_string(st_.courant_warnings) +
-                         " step(s) (warnings in log.txt): --set time.courant_action=adapt "
-                         "shortens the step only where it would";
-  }
-
-  // Speed-jump diagnosis: a factor over the previous step's largest speed, ignored while the
-  // flow is slow (Courant number below the threshold: nothing can blow up there yet).
-  static constexpr double kSpeedJump = 2.0;
-  static constexpr double kJumpMinCourant = 0.05;
-
-  const CaseConfig& config_;
-  const RunOptions& options_;
-  const TimeConfig& tc_;
-  const fs::path dir_;
-  const double l0_;
-  const bool adapt_;
-  std::optional<Checkpoint> resumed_;
-  std::ofstream log_;
-  RunState st_;
-  Particles<2> p_;
-  std::optional<MpsSolver<2>> solver_;
-  Provenance prov_;
-  std::vector<std::unique_ptr<Probe<2>>> probes_;
-  std::vector<SeriesWriter> series_;
-  std::optional<PvdIndex> pvd_;
-  RunSummary summary_;
-  std::vector<Vec<2>> start_position_;
-  Vec<2> lo_, hi_;
-  double wall0_ = 0.0, last_progress_ = 0.0, last_checkpoint_wall_ = 0.0;
-  double steps_wall0_ = 0.0;  // wall time the steps from t = 0 (or the resume) began
-  long settled_steps_ = 0;    // steps of settling this call took
-  double t_begin_ = 0.0;
-  double checkpoint_time_ = -1.0;  // simulated time of the newest checkpoint; < 0: none yet
-  double log_gap_from_ = -1.0;     // when log.txt's writes began to fail; < 0: they do not
-  std::int64_t steps_begin_ = 0;
-  int speed_jump_warnings_ = 0;
-  bool tty_ = false;
-  bool settling_ = false;    // in settle(), and after a stop there: no time on the run's axis
-  std::string resume_note_;  // why the resume fell back to previous.bin, for log.txt
-};
+}  // namespace
 
 RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
     : lock_(options.out_dir, kRunFolderLock, "run",
@@ -465,155 +337,6 @@ bool RunLoop::advance() {
   return true;
 }
 
-bool RunLoop::guard(const StepInfo& info, double previous_speed) {
-  const double t = st_.time;
-  if (!info.ppe_converged)
-    log_ << "# warning: t=" << t << " s step " << st_.steps << ": PPE did not converge in "
-         << info.ppe_iterations << " iterations (relative residual " << info.ppe_residual << ")\n";
-  if (!info.finite) {
-    failNonFinite("at t = " + std::to_string(t) + " s (step " + std::to_string(st_.steps) + ")");
-    return false;
-  }
-  if (tooManyPpeFailures(info,
-                         "at t = " + std::to_string(t) + " s, step " + std::to_string(st_.steps)))
-    return false;
-  // A one-step jump of the largest speed is how a blow-up starts (a pair pressed together,
-  // a pressure spike, a particle thrown): say which particle and its surroundings, while
-  // the run may still recover or before the guards below stop it.
-  if (previous_speed > 0.0 && info.max_speed > kSpeedJump * previous_speed &&
-      info.courant > kJumpMinCourant && speed_jump_warnings_++ < 10)
-    log_ << "# warning: t=" << t << " s step " << st_.steps << ": the largest speed jumped from "
-         << previous_speed << " to " << info.max_speed << " m/s in one step: " << describeFastest()
-         << "\n";
-  if (info.courant > tc_.courant_max && !adapt_) {
-    if (tc_.courant_action == "stop") {
-      fail("Courant number " + std::to_string(info.courant) + " > " +
-           std::to_string(tc_.courant_max) + " at t = " + std::to_string(t) +
-           " s: " + describeFastest());
-      return false;
-    }
-    if (st_.courant_warnings++ < 10)
-      log_ << "# warning: t=" << t << " s: Courant number " << info.courant << " > "
-           << tc_.courant_max << " (max speed " << info.max_speed << " m/s): " << describeFastest()
-           << "\n";
-  }
-  return removeLeavers(t);
-}
-
-void RunLoop::failNonFinite(const std::string& at) {
-  fail("non-finite position, velocity or pressure " + at + ": " +
-       describeNonFinite<2>(p_, start_position_));
-}
-
-bool RunLoop::tooManyPpeFailures(const StepInfo& info, const std::string& last) {
-  st_.ppe_failures = info.ppe_converged ? 0 : st_.ppe_failures + 1;
-  if (info.ppe_converged || config_.method.ppe_max_failures <= 0 ||
-      st_.ppe_failures < config_.method.ppe_max_failures)
-    return false;
-  fail("the PPE did not converge for " + std::to_string(st_.ppe_failures) +
-       " consecutive steps (method.ppe_max_failures), last " + last + ", relative residual " +
-       format("%.3g", info.ppe_residual));
-  return true;
-}
-
-void RunLoop::keepStartPositions() {
-  start_position_.resize(static_cast<std::size_t>(st_.initial_total));  // by id: the step
-  for (std::size_t i = 0; i < p_.size(); ++i)                           // may reorder
-    start_position_[static_cast<std::size_t>(p_.id[i])] = p_.position[i];
-}
-
-bool RunLoop::removeLeavers(double t) {
-  const std::size_t removed = removeOutside(p_, lo_, hi_, t, log_);
-  if (removed == 0) return true;
-  // Indices moved: the solver's wall mirrors and lists must be rebuilt, exactly as a resumed
-  // run rebuilds them from the compacted arrays.
-  reinitialize(solver_->time(), p_.position);
-  st_.removed_total += static_cast<std::int64_t>(removed);
-  if (static_cast<double>(st_.removed_total) >
-      config_.domain.max_outside_fraction * static_cast<double>(st_.initial_fluid)) {
-    fail(std::to_string(st_.removed_total) +
-         " fluid particles left the domain by t = " + std::to_string(t) +
-         " s, more than domain.max_outside_fraction (ids and positions in log.txt)");
-    return false;
-  }
-  return true;
-}
-
-// Nothing is sampled or checkpointed while settling: every file's time axis starts at the
-// settled state, and a checkpoint must hold a time on that axis. A signal here stops the run
-// with no state to resume (a study then runs the member again).
-bool RunLoop::settle() {
-  const long steps = config_.settleSteps();
-  if (steps == 0) return true;
-  const double dt = tc_.step;
-  const double damping = std::exp(-dt / config_.settle.damping_time);
-  const long damped = config_.settleDampedSteps();  // settle.free_time: the rest run free
-  const double wall_start = omp_get_wtime();
-  long unconverged = 0;
-  settling_ = true;
-  double last_settle_note = wall_start;
-  for (long k = 1; k <= steps; ++k) {
-    const double t = -static_cast<double>(steps - k) * dt;  // at the end of this step
-    if (g_signal.load() != 0) {
-      summary_.status = "interrupted";
-      summary_.reason = "signal " + std::to_string(g_signal.load()) +
-                        " while settling, at t = " + format("%.4g", t - dt) +
-                        " s: the run had not started and left no checkpoint; run it again "
-                        "(--overwrite)";
-      return false;
-    }
-    keepStartPositions();
-    const StepInfo info = solver_->step(p_, dt);
-    settled_steps_ = k;
-    if (k <= damped)
-      parallelFor(p_.size(), [&](std::size_t i) {
-        if (p_.kind[i] == Kind::fluid) p_.velocity[i] *= damping;
-      });
-    if (!info.finite) {
-      failNonFinite("while settling, at t = " + format("%.4g", t) + " s");
-      return false;
-    }
-    if (!info.ppe_converged) ++unconverged;
-    if (tooManyPpeFailures(info, "at t = " + format("%.4g", t) + " s while settling") ||
-        !removeLeavers(t))
-      return false;
-    const double now = omp_get_wtime();
-    // log.txt has no step line before t = 0: a note every 10 s of wall time says how far the
-    // settling is (a study's progress reads it, loggedTime), and the last is flushed.
-    if (now - last_settle_note > 10.0) {
-      last_settle_note = now;
-      log_ << "# settling: t = " << t << " s, step " << k << " of " << steps << "\n";
-      flushLog();
-    }
-    if (options_.progress && now - last_progress_ > (tty_ ? 0.5 : 10.0)) {
-      last_progress_ = now;
-      const double eta =
-          static_cast<double>(steps - k) / static_cast<double>(k) * (now - wall_start);
-      std::fprintf(stderr, "%ssettling: t = %.4f s (to 0)  ETA %s%s", tty_ ? "\r" : "", t,
-                   formatDuration(eta).c_str(), tty_ ? "   " : "\n");
-      std::fflush(stderr);
-    }
-  }
-  solver_->setTime(0.0);
-  settling_ = false;
-  steps_wall0_ = omp_get_wtime();
-  const std::size_t fastest = fastestFluid<2>(p_);
-  const double speed = fastest < p_.size() ? p_.velocity[fastest].norm() : 0.0;
-  // The run's first step follows the settled motion: "adapt" sizes it, and the speed-jump
-  // guard compares it, with the speed left at t = 0 (as after any step of the run).
-  st_.last_speed = speed;
-  log_ << "# settled for " << config_.settleTime() << " s before t = 0 (" << steps
-       << " steps, fluid velocities damped by exp(-dt/" << config_.settle.damping_time << " s) each"
-       << (damped < steps ? " of the first " + std::to_string(damped) + " steps, the rest free"
-                          : "")
-       << ") in " << omp_get_wtime() - wall_start << " s wall: largest fluid speed at t = 0 "
-       << speed << " m/s";
-  if (unconverged > 0) log_ << "; the PPE did not converge in " << unconverged << " of the steps";
-  log_ << "\n";
-  flushLog();
-  return true;
-}
-
 void RunLoop::keepSchedule(double dt) {
   const double t = st_.time;
   if (due(t, tc_.output_interval, dt, st_.next_sample)) sample(t);
@@ -634,6 +357,28 @@ void RunLoop::progress(double now) {
                tty_ ? "\r" : "", t, tc_.end, rate, rate * static_cast<double>(p_.size()) * 1e-6,
                formatDuration(eta).c_str(), tty_ ? "   " : "\n");
   std::fflush(stderr);
+}
+
+void RunLoop::warnSilentProbes() {
+  const std::string file = config_.source_file.empty() ? "case" : config_.source_file;
+  for (const ProbeConfig& c : config_.probes) {
+    SeriesReadback r;
+    try {
+      r = readBackSeries(dir_ / "series" / (c.name + ".csv"));
+    } catch (const std::exception& e) {
+      log_ << "# the series of probe \"" << c.name << "\" could not be read back: " << e.what()
+           << "\n";
+      continue;
+    }
+    // One row is t = 0 alone, where a probe the water has yet to reach reads 0 by right.
+    if (r.rows < 2 || !r.all_zero) continue;
+    std::string w = file + ":" + std::to_string(c.line) + ": probe \"" + c.name +
+                    "\" read 0 in all " + std::to_string(r.rows) +
+                    " samples to t = " + format("%.4g", r.last_time) + " s: " + silentProbeHint(c) +
+                    "; if the water was meant to reach it by then, move it";
+    log_ << "# warning: " << w << "\n";
+    summary_.warnings.push_back(std::move(w));
+  }
 }
 
 void RunLoop::finish(double wall) {
@@ -668,6 +413,7 @@ void RunLoop::finish(double wall) {
        << (settled_steps_ > 0 ? " (" + std::to_string(settled_steps_) + " of them settling)" : "")
        << "\n";
   log_ << "# fluid particles removed outside the domain: " << st_.removed_total << "\n";
+  warnSilentProbes();
   flushLog();
 
   const auto steps_run = st_.steps - steps_begin_ + settled_steps_;  // settling's steps too
@@ -700,7 +446,7 @@ void RunLoop::finish(double wall) {
   }
 }
 
-}  // namespace
+}  // namespace run_detail
 
 ParticleCounts countParticles(const Particles<2>& p) {
   ParticleCounts c;
@@ -712,7 +458,7 @@ ParticleCounts countParticles(const Particles<2>& p) {
 }
 
 RunSummary runCase(const CaseConfig& config, const RunOptions& options) {
-  return RunLoop(config, options).run();
+  return run_detail::RunLoop(config, options).run();
 }
 
 }  // namespace greenmps

@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "case_config.hpp"
 #include "particles.hpp"
@@ -28,6 +29,7 @@ struct RunSummary {
   double wall_seconds = 0.0;
   double particle_steps_per_second = 0.0;
   std::size_t particles = 0;
+  std::vector<std::string> warnings;  // said at the end as well as in log.txt
 };
 
 /// A run that ended (completed, failed or interrupted) but could not record it in its

@@ -197,6 +197,14 @@ add_test(NAME guards_dam_break
          COMMAND ${SYSTEM_PYTHON} -B ${REL_SCRIPTS}/guards.py $<TARGET_FILE:greenmps>
                  ${CMAKE_SOURCE_DIR}/cases/dam-break.toml ${REL}/guards)
 set_tests_properties(guards_dam_break PROPERTIES LABELS reliability TIMEOUT 300)
+# A probe the water never reaches (a pressure point and a volume box in the air): the run
+# warns of each, with its line, on stderr and in log.txt; the probe in the water is not named.
+add_test(NAME run_silent_probes
+         COMMAND greenmps run ${REL_SCRIPTS}/silent-probes.toml --threads 1 --overwrite
+                 --out ${REL}/silent-probes)
+set_tests_properties(run_silent_probes PROPERTIES LABELS reliability
+                     PASS_REGULAR_EXPRESSION "greenmps: warning: [^\n]*silent-probes.toml:32: probe \"air\" read 0 in all 6 samples to t = 0.01 s: no particle within its radius 2.1 l0 of the point \\(0.05, 0.08\\) carried a pressure[^\n]*\ngreenmps: warning: [^\n]*silent-probes.toml:37: probe \"dry\" read 0 in all 6 samples"
+                     FAIL_REGULAR_EXPRESSION "probe \"bottom\" read 0")
 # The run folder: a second run into it is refused (--overwrite replaces it), a folder in use
 # by a live run is refused, a refused resume leaves every file as it was.
 add_test(NAME run_folder_dam_break

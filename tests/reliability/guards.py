@@ -13,7 +13,9 @@ Short dam-break runs into WORKDIR, one per fault:
   sigint     SIGINT: exit 130, status "interrupted", a checkpoint to resume from;
   settling   the same faults before t = 0 ([settle]): a non-finite state stops the run as
              failed, a SIGINT as interrupted with no checkpoint and no series rows (nothing
-             on the run's time axis yet), and --resume is then refused.
+             on the run's time axis yet), and --resume is then refused; fluid leaving the
+             domain while settling is removed and logged at its (negative) time, and stops
+             the run past domain.max_outside_fraction, else the run goes on from the rest.
 A failed run must exit 3, record status "failed" and the reason in provenance.json, say
 what happened in log.txt, keep its series rows, and write a snapshot of the failed state
 listed in vtk/particles.pvd.
@@ -138,6 +140,27 @@ def main():
         times = [float(t) for t in re.findall(r'timestep="([^"]+)"', f.read())]
     if not times or times[-1] >= 0:  # the failed state is before t = 0, not the run's start
         failures.append(f"settle_overflow: failure snapshot at t = {times}")
+    # The surge leaves the cut domain while settling (damping 1000 s: the column falls as
+    # when free): the removal is logged before t = 0, and a fraction 0 stops the run.
+    cut = ["domain.min=[-0.02, -0.02]", "domain.max=[0.147, 0.4]", "settle.time=0.03",
+           "settle.damping_time=1000"]
+    removal = r"# t=-\S+ s: fluid particle id \d+ left the domain at \(\S+, \S+\) and was removed"
+    out, prov, log = run("settle_outside", *cut, "domain.max_outside_fraction=0", expect_rc=3)
+    check_failed("settle_outside", out, prov, log, r"fluid particles left the domain by t = -",
+                 removal, rows_kept=False)
+    # Under the fraction the run goes on with the rest: it starts at t = 0, its series are
+    # written from there, and the removals before and after t = 0 are counted in its closing
+    # line.
+    out, prov, log = run("settle_outside_kept", *cut, "domain.max_outside_fraction=0.5",
+                         expect_rc=0)
+    m = re.search(r"# fluid particles removed outside the domain: (\d+)", log)
+    if prov["status"] != "completed" or not re.search(removal, log) or not m or \
+            int(m.group(1)) != log.count("left the domain at") or series_rows(out) < 1 or \
+            not re.search(r"# settled for \S+ s before t = 0", log):
+        failures.append(f"settle_outside_kept: status {prov['status']}, removal logged "
+                        f"{bool(re.search(removal, log))}, count {m and m.group(1)}, "
+                        f"{series_rows(out)} series rows")
+
     out = os.path.join(work, "settle_sigint")
     proc = subprocess.Popen([exe, "run", case, "--out", out, "--threads", "1",
                              "--set", "settle.time=5"],

@@ -69,6 +69,31 @@ TEST_F(OutputTest, SeriesRowsAreOnDiskBeforeClose) {
   EXPECT_EQ(readText(p), "time [s],eta [m]\n0.25,0.125\n0.5,0.0625\n");
 }
 
+// The read-back the run's silent-probe warning uses: every row counted (a resumed run's
+// earlier ones too), zero only while every value after the time column is 0 (−0 included,
+// as a force probe writes −Σ 0 · area).
+TEST_F(OutputTest, SeriesReadBackCountsRowsAndSeesAnyNonZeroValue) {
+  const fs::path p = dir_ / "force.csv";
+  {
+    SeriesWriter w(p, {"Fx [N/m]", "Fy [N/m]"});
+    w.write(0.0, {0.0, -0.0});
+    w.write(0.5, {0.0, 0.0});
+  }
+  SeriesReadback r = readBackSeries(p);
+  EXPECT_EQ(r.rows, 2u);
+  EXPECT_DOUBLE_EQ(r.last_time, 0.5);
+  EXPECT_TRUE(r.all_zero);
+  {
+    std::ofstream out(p, std::ios::app);
+    out << "1,0,1e-300\n";  // one value off zero, in the last column of the last row
+  }
+  r = readBackSeries(p);
+  EXPECT_EQ(r.rows, 3u);
+  EXPECT_DOUBLE_EQ(r.last_time, 1.0);
+  EXPECT_FALSE(r.all_zero);
+  EXPECT_THROW(readBackSeries(dir_ / "missing.csv"), std::runtime_error);
+}
+
 TEST_F(OutputTest, SeriesRejectsBadPathAndWrongWidth) {
   const fs::path bad = dir_ / "missing_dir" / "x.csv";
   try {
