@@ -132,6 +132,10 @@ struct MethodConfig {
   // with pnd in ((β − ε) pnd0, (β + ε) pnd0) keeps an equation whose pressure is drawn to 0
   // as its pnd falls through the band (docs/algorithm.md step 4); 0 = the paper's sharp test.
   double surface_band = 0.0;
+  // The PPE's Laplacian: "standard" ((2d/(λ0 pnd0)) Σ P_ij w, paper Eq. 3) or "higher-order"
+  // (Khayyer & Gotoh 2010's 1/r³ pair weight, normalised on the full lattice as λ0 normalises
+  // w: (2d / Σ_lattice 1/r) Σ P_ij / r³; docs/algorithm.md step 5). Viscosity keeps "standard".
+  std::string ppe_laplacian = "standard";
   // Solved pressures below zero: "keep" (the paper's solve as is) or "clip" (set to 0).
   std::string negative_pressure = "keep";
   // How dummy particles enter the pressure gradient: "mirror" (P of the nearest wall particle

@@ -219,7 +219,8 @@ void readMethod(const TableReader& top, MethodConfig& m) {
        "dummy_in_gradient",  "collision",         "collision_distance",   "collision_restitution",
        "ppe_tolerance",      "ppe_initial_guess", "ppe_max_iterations",   "ppe_max_failures",
        "ppe_preconditioner", "ppe_coarse_size",   "ppe_coarse_reuse",     "neighbor_skin",
-       "particle_order",     "shifting",          "shifting_coefficient", "surface_band"});
+       "particle_order",     "shifting",          "shifting_coefficient", "surface_band",
+       "ppe_laplacian"});
   m.re_small = r.number("re_small", m.re_small, in(1.5, 5.0, "[]"));
   Range re_large_range = in(m.re_small, 6.0, "[]");
   re_large_range.lo_name = "method.re_small";
@@ -250,6 +251,7 @@ void readMethod(const TableReader& top, MethodConfig& m) {
     r.fail("surface_band",
            r.path("surface_band") + " and " + r.path("surface_hysteresis") +
                " are two treatments of the same threshold and cannot both be on: set one to 0");
+  m.ppe_laplacian = r.choice("ppe_laplacian", m.ppe_laplacian, {"standard", "higher-order"});
   m.negative_pressure = r.choice("negative_pressure", m.negative_pressure, {"keep", "clip"});
   m.dummy_in_gradient =
       r.choice("dummy_in_gradient", m.dummy_in_gradient, {"mirror", "exclude", "zero"});

@@ -78,8 +78,8 @@ std::string shapeValue(const Shape& s) {
   return out + "]";
 }
 
-// surface_band, like [settle], is written only when on: an earlier run folder, written
-// before the key existed, reads as the same case.
+// surface_band and ppe_laplacian, like [settle], are written only when on: an earlier run
+// folder, written before the keys existed, reads as the same case.
 void writeMethod(std::ostream& os, const MethodConfig& m) {
   os << "[method]\n"
      << "re_small = " << num(m.re_small) << "\n"
@@ -94,6 +94,7 @@ void writeMethod(std::ostream& os, const MethodConfig& m) {
      << "wall_surface = " << str(m.wall_surface) << "\n"
      << "surface_hysteresis = " << num(m.surface_hysteresis) << "\n"
      << (m.surface_band > 0.0 ? "surface_band = " + num(m.surface_band) + "\n" : "")
+     << (m.ppe_laplacian != "standard" ? "ppe_laplacian = " + str(m.ppe_laplacian) + "\n" : "")
      << "negative_pressure = " << str(m.negative_pressure) << "\n"
      << "dummy_in_gradient = " << str(m.dummy_in_gradient) << "\n"
      << "shifting = " << str(m.shifting) << "\n"

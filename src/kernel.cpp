@@ -1,4 +1,4 @@
-// Lattice sums for pnd0 and λ0, and the thread-count setting.
+// Lattice sums for pnd0, λ0 and Σ 1/r, and the thread-count setting.
 #include "kernel.hpp"
 
 #include <omp.h>
@@ -32,6 +32,8 @@ LatticeConstants latticeConstants(double re, double l0) {
     if (w > 0.0) {
       sum_w += w;
       sum_wr2 += w * r2;
+      c.inverse_sum += 1.0 / r;
+      c.inverse_cube_sum += 1.0 / (r * r2);
       ++c.neighbours;
     }
   }

@@ -27,9 +27,11 @@ inline double weightFromSquared(double r2, double re) {
 /// Constants of a fully filled square (Dim = 2) or cubic (Dim = 3) lattice of spacing l0,
 /// computed by direct summation over the lattice (SPEC §2).
 struct LatticeConstants {
-  double pnd0 = 0.0;     // Σ_j w(|r_j|)
-  double lambda0 = 0.0;  // Σ_j w |r_j|² / Σ_j w   [m²]
-  int neighbours = 0;    // lattice points with 0 < |r| < r_e
+  double pnd0 = 0.0;              // Σ_j w(|r_j|)
+  double lambda0 = 0.0;           // Σ_j w |r_j|² / Σ_j w   [m²]
+  int neighbours = 0;             // lattice points with 0 < |r| < r_e
+  double inverse_sum = 0.0;       // Σ_j 1/|r_j| [1/m]: the higher-order Laplacian's scale
+  double inverse_cube_sum = 0.0;  // Σ_j 1/|r_j|³ [1/m³]: its full-lattice diagonal
 };
 
 /// `re` and `l0` in metres; λ0 is returned in m².

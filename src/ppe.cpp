@@ -76,8 +76,8 @@ void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
     std::vector<std::int32_t>().swap(a.col_wide);
   }
   resizeForOverwrite(a.val, a.start[n]);
-  // Pass 2: values. The entry c w_ij is rounded to float once, and the diagonal sums the
-  // rounded value, so that the row sum stays exactly the shift (for a Dirichlet neighbour,
+  // Pass 2: values. The entry (c w_ij, or K / r³) is rounded to float once, and the diagonal sums
+  // the rounded value, so that the row sum stays exactly the shift (for a Dirichlet neighbour,
   // whose entry is not stored, the double value). The arrays are read through local
   // pointers (the stores into the matrix would otherwise make the compiler reload every
   // vector's data pointer per entry), and the column storage is chosen outside the loop.
@@ -87,6 +87,7 @@ void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
   float* const val = a.val.data();
   const double shift = coef.compressibility;
   const std::vector<double>* const penalty = coef.penalty;
+  const double k_hl = coef.higher_order;
   auto fill = [&](auto store) {
     parallelFor(n, [&](std::size_t row) {
       const std::size_t i = static_cast<std::size_t>(particle_of[row]);
@@ -97,16 +98,16 @@ void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
         if (kind[*j] == Kind::dummy) continue;
         const double r2 = (x[*j] - xi).squaredNorm();
         if (!inSupport(r2, re)) continue;
-        const double w = weightFromSquared(r2, re);
+        const double e = k_hl > 0.0 ? k_hl / (r2 * std::sqrt(r2)) : c * weightFromSquared(r2, re);
         const std::int32_t u = unknown[*j];
         if (u >= 0) {
-          const float entry = static_cast<float>(c * w);
+          const float entry = static_cast<float>(e);
           diag += static_cast<double>(entry);
           store(k, u, row);
           val[k] = -entry;
           ++k;
         } else {
-          diag += c * w;
+          diag += e;
         }
       }
       a.diag[row] = diag;

@@ -73,6 +73,9 @@ struct PpeCoefficients {
   double lambda0 = 0.0;   // large-radius λ0 [m²]
   double pnd0_large = 0.0;
   double compressibility = 0.0;  // α_c ρ / Δt²  [1/m²], the diagonal shift
+  // > 0: method.ppe_laplacian = "higher-order", the pair's entry K / r³ with
+  // K = 2d / Σ_lattice 1/r [m]; 0: the standard c w.
+  double higher_order = 0.0;
   // Added to particle i's diagonal when set (method.surface_band's penalty) [1/m²].
   const std::vector<double>* penalty = nullptr;
 };
@@ -86,7 +89,8 @@ std::size_t numberUnknowns(const Particles<Dim>& p, std::vector<std::int32_t>& u
 
 /// Assembles A = −(⟨∇²⟩ − α_c ρ/Δt²) over the unknowns, i.e. for row i
 ///   A_ii = c Σ_{j ∈ fluid ∪ wall} w_ij + α_c ρ/Δt²,   A_ij = −c w_ij (j an unknown),
-/// with c = 2d / (λ0 pnd0). Dummy neighbours are left out of the Laplacian; free-surface
+/// with c = 2d / (λ0 pnd0) (with coef.higher_order = K: K / r_ij³ in place of c w_ij).
+/// Dummy neighbours are left out of the Laplacian; free-surface
 /// neighbours enter only the diagonal (P_j = 0). Symmetric since w_ij = w_ji, positive
 /// definite since the shift is > 0 and the rest is diagonally dominant. Columns are stored
 /// as offsets when every |column − row| ≤ max_offset (at most CsrMatrix::kMaxOffset; a

@@ -48,6 +48,8 @@ MpsSolver<Dim>::MpsSolver(const CaseConfig& config)
       re_large_(config.method.re_large * config.particles.spacing),
       small_(latticeConstants<Dim>(re_small_, l0_)),
       large_(latticeConstants<Dim>(re_large_, l0_)),
+      higher_order_laplacian_(
+          config.method.ppe_laplacian == "higher-order" ? 2.0 * Dim / large_.inverse_sum : 0.0),
       gradient_(parseGradientVariant(config.method.pressure_gradient)),
       source_pnd_start_(config.method.source_pnd == "start"),
       source_velocity_start_(config.method.source_velocity == "start"),
@@ -151,11 +153,15 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     info.surface = detectFreeSurface(p, nl_, p.pnd, re_small_, small_.pnd0,
                                      method_.surface_beta + band, method_.surface_delta * l0_,
                                      wall_surface_by_pnd_, method_.surface_hysteresis, l0_);
-    // The band's stiffness 2d/λ0 is the diagonal a full lattice of Dirichlet neighbours
-    // would add (c Σ w = 2d/λ0): at s = 1/2 the penalty weighs as much as the Laplacian.
+    // The band's stiffness is the diagonal a full lattice of Dirichlet neighbours would add
+    // (c Σ w = 2d/λ0; K Σ 1/r³ for the higher-order Laplacian): at s = 1/2 the penalty
+    // weighs as much as the Laplacian.
     if (band > 0.0)
       info.surface = relaxSurfaceBand(p, p.pnd, small_.pnd0, method_.surface_beta, band,
-                                      2.0 * Dim / large_.lambda0, band_penalty_);
+                                      higher_order_laplacian_ > 0.0
+                                          ? higher_order_laplacian_ * large_.inverse_cube_sum
+                                          : 2.0 * Dim / large_.lambda0,
+                                      band_penalty_);
   }
   // 5. PPE with the TCPI source (Eq. 6), assembled symmetric positive definite.
   {
@@ -166,6 +172,7 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     coef.lambda0 = large_.lambda0;
     coef.pnd0_large = large_.pnd0;
     coef.compressibility = rho_ * method_.compressibility / (dt * dt);
+    coef.higher_order = higher_order_laplacian_;
     if (method_.surface_band > 0.0) coef.penalty = &band_penalty_;
     assemblePpeMatrix(p, nl_, unknown_of_, particle_of_, coef, matrix_);
     buildRhs(p);

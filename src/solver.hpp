@@ -101,6 +101,9 @@ class MpsSolver {
   Vec<Dim> gravity_;
   double re_small_, re_large_;
   LatticeConstants small_, large_;
+  // method.ppe_laplacian = "higher-order": K = 2d / Σ_lattice 1/r [m] of the pair entry K/r³;
+  // 0: the standard Laplacian.
+  double higher_order_laplacian_ = 0.0;
   GradientVariant gradient_;
   bool source_pnd_start_;
   bool source_velocity_start_;

@@ -141,7 +141,8 @@ set_tests_properties(run_dam_break PROPERTIES FIXTURES_SETUP dam_break LABELS va
 set_tests_properties(validate_dam_break PROPERTIES FIXTURES_REQUIRED dam_break LABELS validation)
 
 # Same case, 1 and 2 threads: byte-identical series (the hydrostatic case with a short
-# settling before t = 0, damped then free, and the surface test's band).
+# settling before t = 0, damped then free, and the surface test's band; the dam break with
+# the higher-order PPE Laplacian).
 add_test(NAME determinism_hydrostatic
          COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/determinism.py $<TARGET_FILE:greenmps>
                  ${CMAKE_SOURCE_DIR}/cases/hydrostatic.toml ${VAL}/determinism-hydrostatic
@@ -150,7 +151,8 @@ add_test(NAME determinism_hydrostatic
 add_test(NAME determinism_dam_break
          COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/determinism.py $<TARGET_FILE:greenmps>
                  ${CMAKE_SOURCE_DIR}/cases/dam-break.toml ${VAL}/determinism-dam-break
-                 --set time.end=0.08 --set time.snapshot_interval=0)
+                 --set time.end=0.08 --set time.snapshot_interval=0
+                 --set "method.ppe_laplacian=\"higher-order\"")
 set_tests_properties(determinism_hydrostatic determinism_dam_break PROPERTIES LABELS validation TIMEOUT 600 PROCESSORS 2)
 
 # [settle] against its closed form: a blob translating without gravity keeps its mean velocity

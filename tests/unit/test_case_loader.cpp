@@ -793,6 +793,7 @@ void expectEqualCases(const CaseConfig& a, const CaseConfig& b) {
   EXPECT_EQ(m.wall_surface, n.wall_surface);
   EXPECT_EQ(m.surface_hysteresis, n.surface_hysteresis);
   EXPECT_EQ(m.surface_band, n.surface_band);
+  EXPECT_EQ(m.ppe_laplacian, n.ppe_laplacian);
   EXPECT_EQ(m.negative_pressure, n.negative_pressure);
   EXPECT_EQ(m.dummy_in_gradient, n.dummy_in_gradient);
   EXPECT_EQ(m.shifting, n.shifting);
@@ -940,6 +941,24 @@ TEST(CaseLoader, SurfaceBandIsWrittenOnlyWhenOn) {
   const std::string text = caseToToml(on);
   EXPECT_NE(text.find("\nsurface_band = 0.015\n"), std::string::npos) << text;
   expectEqualCases(on, loadCaseFromString(text, "as-run.toml"));
+}
+
+TEST(CaseLoader, PpeLaplacianIsWrittenOnlyWhenNotTheStandard) {
+  const CaseConfig off = loadCaseFromString(kMinimal, "min.toml");
+  EXPECT_EQ(off.method.ppe_laplacian, "standard");
+  EXPECT_EQ(caseToToml(off).find("ppe_laplacian"), std::string::npos);
+  const CaseConfig on =
+      loadCaseFromString(kMinimal, "min.toml", {"method.ppe_laplacian=\"higher-order\""});
+  const std::string text = caseToToml(on);
+  EXPECT_NE(text.find("\nppe_laplacian = \"higher-order\"\n"), std::string::npos) << text;
+  expectEqualCases(on, loadCaseFromString(text, "as-run.toml"));
+  try {
+    loadCaseFromString(kMinimal, "min.toml", {"method.ppe_laplacian=\"hl\""});
+    FAIL() << "expected a CaseError";
+  } catch (const CaseError& e) {
+    EXPECT_NE(std::string(e.what()).find("\"standard\", \"higher-order\""), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

@@ -133,6 +133,23 @@ TEST(Lattice, LargeRadiusMatchesSpec) {
   EXPECT_NEAR(c.lambda0, 3.7071, 1e-4);
 }
 
+// The higher-order Laplacian's sums. r_e = 2.1 l0 takes the 12 points at 1, √2 and 2 (4 of
+// each): Σ 1/r = 4 + 4/√2 + 4/2 = 6 + 2√2 and Σ 1/r³ = 4 + 4/(2√2) + 4/8 = 4.5 + √2, in
+// closed form. r_e = 4 l0 (44 points): the lattice sums of a separate script over
+// |i|, |j| ≤ 6, 19.9023056975 and 7.3783393549 (to its 10 digits).
+TEST(Lattice, InverseDistanceSumsMatchTheLattice) {
+  const auto s = latticeConstants<2>(2.1, 1.0);
+  EXPECT_NEAR(s.inverse_sum, 6.0 + 2.0 * std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(s.inverse_cube_sum, 4.5 + std::sqrt(2.0), 1e-12);
+  const auto l = latticeConstants<2>(4.0, 1.0);
+  EXPECT_EQ(l.neighbours, 44);
+  EXPECT_NEAR(l.inverse_sum, 19.9023056975, 1e-9);
+  EXPECT_NEAR(l.inverse_cube_sum, 7.3783393549, 1e-9);
+  const auto m = latticeConstants<2>(4.0 * 0.003, 0.003);  // Σ 1/r ∝ 1/l0, Σ 1/r³ ∝ 1/l0³
+  EXPECT_NEAR(m.inverse_sum * 0.003, l.inverse_sum, 1e-9);
+  EXPECT_NEAR(m.inverse_cube_sum * 0.003 * 0.003 * 0.003, l.inverse_cube_sum, 1e-9);
+}
+
 TEST(Lattice, ScalesWithSpacing) {
   // pnd0 is dimensionless and λ0 scales with l0²: w depends only on r/r_e.
   const auto a = latticeConstants<2>(4.0, 1.0);

@@ -719,6 +719,48 @@ std::vector<std::int32_t> identityOrder(std::size_t n) {
 }
 }  // namespace
 
+// method.ppe_laplacian = "higher-order": the PPE row of an interior particle of a full
+// lattice, applied to φ = x² + 3y², is −∇²φ = −8 exactly (with no shift), as the standard
+// Laplacian's is by λ0: the pair weight K/r³ with K = 2d/Σ 1/r is normalised on the same
+// lattice, and odd moments vanish. The raw Khayyer–Gotoh weight 3 r_e/(pnd0 r³) gives 1.677
+// times the Laplacian there (r_e = 4 l0): the normalisation is the point of the test. Its
+// entries are still symmetric and sum, with the shift, to the diagonal. r_e = 4.01 l0: 48
+// neighbours, the lattice's 4 points at 4 l0 in without doubt (at r_e = 4 l0 they are in or
+// out of the support by the rounding of their coordinates (w(r_e) = 0 makes that harmless for the
+// standard weight; K/r_e³ is 1/64 of the nearest neighbour's: the higher-order Laplacian is
+// discontinuous at r_e, as published).
+TEST(Ppe, HigherOrderLaplacianIsExactForAQuadraticOnTheLattice) {
+  LatticePpe f(21, 21, identityOrder(441));
+  const auto lattice = latticeConstants<2>(0.0401, 0.01);
+  for (const bool higher : {false, true}) {
+    PpeCoefficients coef = f.coef;
+    coef.re_large = 0.0401;
+    coef.lambda0 = lattice.lambda0;
+    coef.pnd0_large = lattice.pnd0;
+    coef.compressibility = 0.0;
+    coef.higher_order = higher ? 4.0 / lattice.inverse_sum : 0.0;
+    CsrMatrix a;
+    assemblePpeMatrix(f.p, f.nl, f.unknown_of, f.particle_of, coef, a);
+    std::vector<double> phi(a.rows);
+    for (std::size_t row = 0; row < a.rows; ++row) {
+      const auto& x = f.p.position[static_cast<std::size_t>(f.particle_of[row])];
+      phi[row] = x[0] * x[0] + 3.0 * x[1] * x[1];
+    }
+    std::vector<double> aphi;
+    a.multiply(phi, aphi);
+    const std::size_t centre = static_cast<std::size_t>(f.unknown_of[10 * 21 + 10]);
+    // 1e-5: the entries are floats (relative 6e-8 each, about 44 of them of ~1e4 · 1e-4).
+    EXPECT_NEAR(aphi[centre], -8.0, 1e-5) << (higher ? "higher-order" : "standard");
+    double off = 0.0;
+    for (std::uint32_t k = a.start[centre]; k < a.start[centre + 1]; ++k)
+      off += static_cast<double>(a.val[k]);
+    EXPECT_NEAR(a.diag[centre] + off, 0.0, 1e-12 * a.diag[centre]);
+    EXPECT_EQ(a.start[centre + 1] - a.start[centre], 48u);
+  }
+  const auto at4 = latticeConstants<2>(0.04, 0.01);
+  EXPECT_NEAR(3.0 * 0.04 / at4.pnd0 / (4.0 / at4.inverse_sum), 1.677, 1e-3);
+}
+
 // method.surface_band: the penalty k s/(1 − s) on one particle's diagonal takes its pressure
 // from the sharp test's unknown (s = 0, bit for bit) to its Dirichlet 0 (s → 1), and the other
 // pressures to the solve with that particle Dirichlet. A lattice block with its top row
