@@ -87,8 +87,12 @@ void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
   float* const val = a.val.data();
   const double shift = coef.compressibility;
   const std::vector<double>* const penalty = coef.penalty;
+  // The pair's entry, chosen outside the loop (a branch per entry costs the standard
+  // Laplacian's assembly a few per cent): c w, or the higher-order K / r³.
   const double k_hl = coef.higher_order;
-  auto fill = [&](auto store) {
+  auto standard = [c, re](double r2) { return c * weightFromSquared(r2, re); };
+  auto higher_order = [k_hl](double r2) { return k_hl / (r2 * std::sqrt(r2)); };
+  auto fill = [&](auto store, auto entry_of) {
     parallelFor(n, [&](std::size_t row) {
       const std::size_t i = static_cast<std::size_t>(particle_of[row]);
       const Vec<Dim> xi = x[i];
@@ -98,7 +102,7 @@ void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
         if (kind[*j] == Kind::dummy) continue;
         const double r2 = (x[*j] - xi).squaredNorm();
         if (!inSupport(r2, re)) continue;
-        const double e = k_hl > 0.0 ? k_hl / (r2 * std::sqrt(r2)) : c * weightFromSquared(r2, re);
+        const double e = entry_of(r2);
         const std::int32_t u = unknown[*j];
         if (u >= 0) {
           const float entry = static_cast<float>(e);
@@ -113,12 +117,18 @@ void assemblePpeMatrix(const Particles<Dim>& p, const NeighborList<Dim>& nl,
       a.diag[row] = diag;
     });
   };
+  auto fill_with = [&](auto store) {
+    if (k_hl > 0.0)
+      fill(store, higher_order);
+    else
+      fill(store, standard);
+  };
   if (a.wide) {
     std::int32_t* const col = a.col_wide.data();
-    fill([col](std::uint32_t k, std::int32_t u, std::size_t) { col[k] = u; });
+    fill_with([col](std::uint32_t k, std::int32_t u, std::size_t) { col[k] = u; });
   } else {
     std::int16_t* const offset = a.offset.data();
-    fill([offset](std::uint32_t k, std::int32_t u, std::size_t row) {
+    fill_with([offset](std::uint32_t k, std::int32_t u, std::size_t row) {
       offset[k] = static_cast<std::int16_t>(u - static_cast<std::int32_t>(row));
     });
   }
