@@ -224,7 +224,9 @@ struct GreenWaterConfig {
 
 struct CaseConfig {
   std::string source_file;  // path the case was read from
-  std::string name;         // [case] name, also the default run folder name
+  /// The file a message about one of the case's lines names: "case" for a case built in code.
+  std::string sourceName() const { return source_file.empty() ? "case" : source_file; }
+  std::string name;  // [case] name, also the default run folder name
   std::string description;
   ParticlesConfig particles;
   TimeConfig time;

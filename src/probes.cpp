@@ -219,7 +219,7 @@ bool overlaps(const Point2& lo, const Point2& hi, const BuiltBounds& box) {
 void checkProbesCanMeasure(const CaseConfig& config, const Particles<2>& p,
                            const BuiltBounds& guard) {
   const double l0 = config.particles.spacing;
-  const std::string file = config.source_file.empty() ? "case" : config.source_file;
+  const std::string file = config.sourceName();
   const std::string outside =
       " lies outside the domain (" + span(guard.min, guard.max) +
       (config.domain.has_bounds ? ", [domain]"

@@ -360,7 +360,7 @@ void RunLoop::progress(double now) {
 }
 
 void RunLoop::warnSilentProbes() {
-  const std::string file = config_.source_file.empty() ? "case" : config_.source_file;
+  const std::string file = config_.sourceName();
   for (const ProbeConfig& c : config_.probes) {
     SeriesReadback r;
     try {
