@@ -158,14 +158,22 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
   greenmps::checkProbesCanMeasure(config, p, greenmps::guardBox(config, p));
   const greenmps::ParticleCounts c = greenmps::countParticles(p);
   const double l0 = config.particles.spacing;
-  const auto small = greenmps::latticeConstants<2>(config.method.re_small * l0, l0);
-  const auto large = greenmps::latticeConstants<2>(config.method.re_large * l0, l0);
+  const auto small = greenmps::fluidLatticeConstants(config, config.method.re_small * l0);
+  const auto large = greenmps::fluidLatticeConstants(config, config.method.re_large * l0);
   const long steps = std::lround(config.time.end / config.time.step);
   std::printf("case: %s (%s)\n", config.name.c_str(), case_path.c_str());
   std::printf("particles: total=%zu fluid=%zu wall=%zu dummy=%zu\n", c.total, c.fluid, c.wall,
               c.dummy);
   std::printf("spacing: l0=%.6g m  r_e small=%.3g l0 large=%.3g l0\n", l0, config.method.re_small,
               config.method.re_large);
+  const greenmps::RowLattice packing = greenmps::fluidLattice(config);
+  if (config.particles.packing == "hexagonal")
+    std::printf(
+        "packing: hexagonal rows a=%.4f l0 apart, h=%.4f l0, h/a=%.4f (regular: 0.8660; "
+        "pnd0 and lambda0 on them)\n",
+        packing.a / l0, packing.h / l0, packing.h / packing.a);
+  else
+    std::printf("packing: square lattice of l0\n");
   std::printf("lattice: pnd0 small=%.4f large=%.4f  lambda0 large=%.4f l0^2\n", small.pnd0,
               large.pnd0, large.lambda0 / (l0 * l0));
   if (config.time.courant_action == "adapt") {

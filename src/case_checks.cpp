@@ -2,9 +2,12 @@
 #include "case_checks.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <utility>
+
+#include "packing.hpp"
 
 namespace greenmps {
 
@@ -44,6 +47,85 @@ std::string describeExcess(const Bounds& inner, const Bounds& outer) {
   return std::string("(") + (d == 0 ? "x " : "y ") + fixed(inner.min[d], decimals) + ".." +
          fixed(inner.max[d], decimals) + " vs " + fixed(outer.min[d], decimals) + ".." +
          fixed(outer.max[d], decimals) + ")";
+}
+
+std::string format(const char* spec, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, spec, v);
+  return buf;
+}
+
+/// Whether a body's shape reaches into the fluid box `fb`: a box or a polygon's bounds
+/// overlapping it (touching is fine: the fluid's rows keep a/2 and h/2 from its sides), a
+/// tank's walls (wall_layers l0 thick) unless the box lies inside the tank's interior.
+bool reachesInto(const Shape& s, const Bounds& fb, double wall_thickness) {
+  auto overlaps = [&fb](const Bounds& b) {
+    for (int d = 0; d < 2; ++d)
+      if (!(fb.min[d] < b.max[d] - kGeometryTolerance && b.min[d] < fb.max[d] - kGeometryTolerance))
+        return false;
+    return true;
+  };
+  if (s.kind != "tank") return overlaps(boundsOf(s));
+  if (contains(Bounds{s.min, s.max}, fb)) return false;
+  return overlaps(Bounds{{s.min[0] - wall_thickness, s.min[1] - wall_thickness},
+                         {s.max[0] + wall_thickness, s.max[1]}});
+}
+
+/// particles.packing = "hexagonal": every fluid a box that no body reaches into, large enough
+/// for two columns and a row, whose fitted rows (fitHexagonalRows) are those of the first
+/// fluid, since pnd0 and λ0 are summed over one row lattice.
+void checkHexagonalFluids(const CaseConfig& c, const std::vector<TableReader>& fluid_tables) {
+  const double l0 = c.particles.spacing;
+  const std::string other = ", or use particles.packing = \"square\"";
+  HexagonalRows first;
+  for (std::size_t i = 0; i < c.fluids.size(); ++i) {
+    const FluidRegion& f = c.fluids[i];
+    const TableReader& r = fluid_tables[i];
+    const std::string name = "fluid " + inQuotes(f.name);
+    if (f.shape.kind != "box") {
+      r.fail(f.shape.kind, name + " is a " + f.shape.kind +
+                               ": particles.packing = \"hexagonal\" fills boxes only; give it "
+                               "as a box" +
+                               other);
+    }
+    const double width = f.shape.max[0] - f.shape.min[0];
+    const double height = f.shape.max[1] - f.shape.min[1];
+    const HexagonalRows rows = fitHexagonalRows(width, height, l0);
+    if (rows.columns < 2 || rows.rows < 1) {
+      r.fail("box", name + " is too small for hexagonal rows at spacing " + format("%g", l0) +
+                        " m: two columns and one row need a width of at least " +
+                        format("%.4g", 1.5 * kHexagonalSpacing * l0) + " m and a height of " +
+                        format("%.4g", 0.25 * std::sqrt(3.0) * kHexagonalSpacing * l0) +
+                        " m; make it larger" + other);
+    }
+    for (std::size_t b = 0; b < c.bodies.size(); ++b)
+      for (const Shape& s : c.bodies[b].shapes)
+        if (reachesInto(s, boundsOf(f.shape), c.particles.wall_layers * l0)) {
+          r.fail("box", "body " + inQuotes(c.bodies[b].name) + " (line " + std::to_string(s.line) +
+                            ") reaches into " + name +
+                            ": particles.packing = \"hexagonal\" fills boxes that no body "
+                            "reaches into; move the body out of the box or split the box" +
+                            other);
+        }
+    if (i == 0) {
+      first = rows;
+      continue;
+    }
+    // To 1e-6: pnd0 and λ0 then differ by about as much, far below what the fill changes.
+    auto same = [](double u, double v) { return std::abs(u - v) <= 1e-6 * v; };
+    if (!same(rows.a, first.a) || !same(rows.h, first.h)) {
+      const double w = static_cast<double>(std::max(2L, std::lround(width / first.a))) * first.a;
+      const double ht = static_cast<double>(std::max(1L, std::lround(height / first.h))) * first.h;
+      r.fail("box", name + " gets hexagonal rows a = " + format("%.6g", rows.a) +
+                        " m apart and h = " + format("%.6g", rows.h) + " m, fluid " +
+                        inQuotes(c.fluids[0].name) + " (line " + std::to_string(c.fluids[0].line) +
+                        ") a = " + format("%.6g", first.a) +
+                        " m and h = " + format("%.6g", first.h) +
+                        " m: pnd0 and lambda0 are summed over one row lattice per case; make "
+                        "its width a multiple of a and its height of h (" +
+                        format("%.9g", w) + " m by " + format("%.9g", ht) + " m would do)" + other);
+    }
+  }
 }
 
 }  // namespace
@@ -103,6 +185,7 @@ void checkGeometry(const CaseConfig& c, const std::vector<TableReader>& fluid_ta
                             describeExcess(fb, nearest->second));
     }
   }
+  if (c.particles.packing == "hexagonal") checkHexagonalFluids(c, fluid_tables);
   for (std::size_t i = 0; i < c.probes.size(); ++i) {
     const ProbeConfig& p = c.probes[i];
     if (p.type != "force") continue;

@@ -69,6 +69,10 @@ struct ParticlesConfig {
   // of an ensemble, for the run-to-run spread of a chaotic flow (docs/case-format.md).
   double jitter = 0.0;
   int jitter_seed = 1;
+  // How fluid regions are filled: "square" (the lattice of spacing l0 the bodies are built
+  // on) or "hexagonal" (rows fitted to each fluid box, pnd0 and λ0 summed over them:
+  // geometry.hpp, fitHexagonalRows; docs/case-format.md).
+  std::string packing = "square";
 };
 
 struct TimeConfig {

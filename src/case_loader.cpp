@@ -138,7 +138,7 @@ void readCaseTable(const TableReader& top, CaseConfig& c) {
 
 void readParticles(const TableReader& top, ParticlesConfig& p, double implied_spacing) {
   const TableReader r = top.subTable("particles");
-  r.expectKeys({"spacing", "wall_layers", "jitter", "jitter_seed"});
+  r.expectKeys({"spacing", "wall_layers", "jitter", "jitter_seed", "packing"});
   // green_water.resolution implies the spacing (readGreenWater refuses a contradicting one).
   p.spacing = implied_spacing > 0.0 && !r.has("spacing")
                   ? implied_spacing
@@ -149,6 +149,7 @@ void readParticles(const TableReader& top, ParticlesConfig& p, double implied_sp
   // the first step sees a disturbed lattice, not collisions.
   p.jitter = r.number("jitter", p.jitter, in(0.0, 0.075, "[]"));
   p.jitter_seed = r.integer("jitter_seed", p.jitter_seed, 0, 2147483647);
+  p.packing = r.choice("packing", p.packing, {"square", "hexagonal"});
 }
 
 void readTime(const TableReader& top, TimeConfig& t) {

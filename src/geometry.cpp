@@ -250,7 +250,39 @@ Vec<2> faceArea(const Lattice& lat, long i, long j, const std::vector<std::int32
   return area;
 }
 
+/// Adds the hexagonal rows of fitHexagonalRows in a box fluid region; returns how many.
+std::size_t addHexagonalRows(Particles<2>& p, const FluidRegion& f, double l0) {
+  const Shape& s = f.shape;
+  const HexagonalRows rows = fitHexagonalRows(s.max[0] - s.min[0], s.max[1] - s.min[1], l0);
+  const Vec<2> velocity(f.velocity[0], f.velocity[1]);
+  std::size_t added = 0;
+  for (long k = 0; k < rows.rows; ++k) {
+    const bool odd = k % 2 != 0;
+    const double y = s.min[1] + (static_cast<double>(k) + 0.5) * rows.h;
+    for (long m = 0; m < rows.columns - (odd ? 1 : 0); ++m) {
+      const double x = s.min[0] + (static_cast<double>(m) + (odd ? 1.0 : 0.5)) * rows.a;
+      p.add(Vec<2>(x, y), Kind::fluid, -1, velocity);
+      ++added;
+    }
+  }
+  return added;
+}
+
 }  // namespace
+
+RowLattice fluidLattice(const CaseConfig& config) {
+  const double l0 = config.particles.spacing;
+  if (config.particles.packing != "hexagonal" || config.fluids.empty()) return {l0, l0, 0.0};
+  const Shape& s = config.fluids.front().shape;
+  const HexagonalRows rows = fitHexagonalRows(s.max[0] - s.min[0], s.max[1] - s.min[1], l0);
+  return {rows.a, rows.h, 0.5};
+}
+
+LatticeConstants fluidLatticeConstants(const CaseConfig& config, double re) {
+  if (config.particles.packing != "hexagonal")
+    return latticeConstants<2>(re, config.particles.spacing);
+  return rowLatticeConstants(re, fluidLattice(config));
+}
 
 Particles<2> buildParticles(const CaseConfig& config) {
   const int layers = config.particles.wall_layers;
@@ -261,6 +293,7 @@ Particles<2> buildParticles(const CaseConfig& config) {
 
   Particles<2> p;
   std::vector<std::size_t> fluid_count(config.fluids.size(), 0);
+  const bool hexagonal = config.particles.packing == "hexagonal";
   for (long j = 0; j < lat.ny; ++j)
     for (long i = 0; i < lat.nx; ++i) {
       const std::size_t c = lat.node(i, j);
@@ -273,7 +306,7 @@ Particles<2> buildParticles(const CaseConfig& config) {
           p.add(x, Kind::dummy, solid[c]);
         continue;  // layer 0: deeper than the wall layers, hollow
       }
-      for (std::size_t f = 0; f < config.fluids.size(); ++f) {
+      for (std::size_t f = 0; f < config.fluids.size() && !hexagonal; ++f) {
         if (shapeContains(config.fluids[f].shape, x[0], x[1], lat.l0, layers)) {
           const auto& v = config.fluids[f].velocity;
           p.add(x, Kind::fluid, -1, Vec<2>(v[0], v[1]));
@@ -282,6 +315,9 @@ Particles<2> buildParticles(const CaseConfig& config) {
         }
       }
     }
+  if (hexagonal)
+    for (std::size_t f = 0; f < config.fluids.size(); ++f)
+      fluid_count[f] = addHexagonalRows(p, config.fluids[f], lat.l0);
   if (config.particles.jitter > 0.0)
     jitterFluid(p, config.particles.jitter * lat.l0, config.particles.jitter_seed);
   for (std::size_t f = 0; f < config.fluids.size(); ++f)

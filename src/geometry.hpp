@@ -5,6 +5,8 @@
 #include <string>
 
 #include "case_config.hpp"
+#include "kernel.hpp"
+#include "packing.hpp"
 #include "particles.hpp"
 
 namespace greenmps {
@@ -22,9 +24,19 @@ class GeometryError : public std::runtime_error {
 /// Thin bodies wetted on both sides thus get wall particles on both faces. A node not
 /// solid and inside a fluid region becomes a fluid particle. Each wall particle gets the
 /// area vector of the lattice faces it exposes to non-solid nodes (4-neighbours), which
-/// the force probes integrate. With particles.jitter > 0 the fluid particles are then
-/// displaced (jitterFluid).
+/// the force probes integrate. With particles.packing = "hexagonal" the fluid boxes are
+/// filled with fitHexagonalRows (packing.hpp) instead of the lattice's nodes. With
+/// particles.jitter > 0 the fluid particles are then displaced (jitterFluid).
 Particles<2> buildParticles(const CaseConfig& config);
+
+/// The lattice a case's fluid is generated on, whose sums give pnd0 and λ0: the square
+/// lattice of l0, or with particles.packing = "hexagonal" the rows fitted to its first fluid
+/// box (the loader refuses boxes whose rows differ: case_checks.cpp).
+RowLattice fluidLattice(const CaseConfig& config);
+
+/// The constants (pnd0, λ0, …) at radius `re` [m] of fluidLattice: latticeConstants<2> for
+/// the square packing, rowLatticeConstants for the hexagonal rows.
+LatticeConstants fluidLatticeConstants(const CaseConfig& config, double re);
 
 /// Displaces every fluid particle by a vector uniform in [−amplitude, amplitude) per
 /// coordinate [m], drawn in particle order from std::mt19937_64 seeded with `seed`: the same

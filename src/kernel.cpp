@@ -9,12 +9,43 @@
 
 namespace greenmps {
 
+namespace {
+
+/// The sums of LatticeConstants over lattice points, added one squared distance at a time.
+class LatticeSums {
+ public:
+  explicit LatticeSums(double re) : re_(re) {}
+  void add(double r2) {
+    const double r = std::sqrt(r2);
+    const double w = weight(r, re_);
+    if (w > 0.0) {
+      sum_w_ += w;
+      sum_wr2_ += w * r2;
+      c_.inverse_sum += 1.0 / r;
+      c_.inverse_cube_sum += 1.0 / (r * r2);
+      ++c_.neighbours;
+    }
+  }
+  LatticeConstants result() const {
+    LatticeConstants c = c_;
+    c.pnd0 = sum_w_;
+    c.lambda0 = sum_w_ > 0.0 ? sum_wr2_ / sum_w_ : 0.0;
+    return c;
+  }
+
+ private:
+  double re_;
+  double sum_w_ = 0.0;
+  double sum_wr2_ = 0.0;
+  LatticeConstants c_;
+};
+
+}  // namespace
+
 template <int Dim>
 LatticeConstants latticeConstants(double re, double l0) {
-  LatticeConstants c;
+  LatticeSums sums(re);
   const int reach = static_cast<int>(std::ceil(re / l0)) + 1;
-  double sum_w = 0.0;
-  double sum_wr2 = 0.0;
   int idx[3] = {0, 0, 0};
   const int side = 2 * reach + 1;
   int total = 1;
@@ -27,19 +58,24 @@ LatticeConstants latticeConstants(double re, double l0) {
       rest /= side;
       r2 += static_cast<double>(idx[d] * idx[d]) * l0 * l0;
     }
-    const double r = std::sqrt(r2);
-    const double w = weight(r, re);
-    if (w > 0.0) {
-      sum_w += w;
-      sum_wr2 += w * r2;
-      c.inverse_sum += 1.0 / r;
-      c.inverse_cube_sum += 1.0 / (r * r2);
-      ++c.neighbours;
+    sums.add(r2);
+  }
+  return sums.result();
+}
+
+LatticeConstants rowLatticeConstants(double re, const RowLattice& lattice) {
+  LatticeSums sums(re);
+  const int rows = static_cast<int>(std::ceil(re / lattice.h)) + 1;
+  const int columns = static_cast<int>(std::ceil(re / lattice.a)) + 2;  // + 1 for the shift
+  for (int j = -rows; j <= rows; ++j) {
+    const double offset = (j % 2 != 0) ? lattice.shift : 0.0;
+    const double y = j * lattice.h;
+    for (int i = -columns; i <= columns; ++i) {
+      const double x = (i + offset) * lattice.a;
+      sums.add(x * x + y * y);
     }
   }
-  c.pnd0 = sum_w;
-  c.lambda0 = sum_w > 0.0 ? sum_wr2 / sum_w : 0.0;
-  return c;
+  return sums.result();
 }
 
 template LatticeConstants latticeConstants<2>(double, double);

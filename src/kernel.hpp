@@ -38,4 +38,17 @@ struct LatticeConstants {
 template <int Dim>
 LatticeConstants latticeConstants(double re, double l0);
 
+/// A 2D lattice of rows `h` apart, points `a` apart along each row, every odd row offset
+/// along the row by `shift` a: the square lattice is {l0, l0, 0}; the hexagonal rows of
+/// particles.packing = "hexagonal" are {a, h, ½} (geometry.hpp, fitHexagonalRows).
+struct RowLattice {
+  double a = 0.0;      // [m]
+  double h = 0.0;      // [m]
+  double shift = 0.0;  // in units of a
+};
+
+/// The constants of a fully filled RowLattice, by direct summation as latticeConstants:
+/// the pnd0 and λ0 of a fluid generated on it (the sums are the same from any of its points).
+LatticeConstants rowLatticeConstants(double re, const RowLattice& lattice);
+
 }  // namespace greenmps

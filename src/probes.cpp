@@ -126,13 +126,14 @@ class ElevationProbe : public Probe<Dim> {
   double x_, half_, l0_;
 };
 
-/// V = (fluid particles in the region) × l0^d  [m² per unit width in 2D; with
+/// V = (fluid particles in the region) × the volume of one particle as generated, `cell`
+/// (l0^d, or a h of particles.packing = "hexagonal")  [m² per unit width in 2D; with
 /// output.width = b, V b in m³ follows].
 template <int Dim>
 class VolumeProbe : public Probe<Dim> {
  public:
-  VolumeProbe(const ProbeConfig& c, double l0, double width)
-      : Probe<Dim>(c.name), config_(c), cell_(std::pow(l0, Dim)), width_(width) {}
+  VolumeProbe(const ProbeConfig& c, double cell, double width)
+      : Probe<Dim>(c.name), config_(c), cell_(cell), width_(width) {}
   std::vector<std::string> columns() const override {
     std::vector<std::string> cols{Dim == 2 ? "V [m^2]" : "V [m^3]"};
     if (width_ > 0.0) cols.emplace_back("V [m^3]");
@@ -182,8 +183,11 @@ std::unique_ptr<Probe<Dim>> createProbe(const ProbeConfig& c, const CaseConfig& 
   }
   if (c.type == "pressure") return std::make_unique<PressureProbe<Dim>>(c, l0);
   if (c.type == "elevation") return std::make_unique<ElevationProbe<Dim>>(c, l0);
-  if (c.type == "volume")
-    return std::make_unique<VolumeProbe<Dim>>(c, l0, sectionWidth<Dim>(run_case));
+  if (c.type == "volume") {
+    const RowLattice lattice = fluidLattice(run_case);
+    const double cell = Dim == 2 ? lattice.a * lattice.h : std::pow(l0, Dim);
+    return std::make_unique<VolumeProbe<Dim>>(c, cell, sectionWidth<Dim>(run_case));
+  }
   if (c.type == "front") return std::make_unique<FrontProbe<Dim>>(c, l0);
   throw std::invalid_argument("probe \"" + c.name + "\": unknown type \"" + c.type +
                               "\": valid types are \"force\", \"pressure\", \"elevation\", "

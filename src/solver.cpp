@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <type_traits>
 
+#include "geometry.hpp"
 #include "operators.hpp"
 #include "parallel.hpp"
 
@@ -35,6 +36,21 @@ class PhaseTimer {
   double& slot_;
   double t0_;
 };
+
+/// pnd0 and λ0 of the lattice the case's fluid starts on (fluidLattice): the square or cubic
+/// lattice of l0, or the hexagonal rows of particles.packing = "hexagonal" (2D only).
+template <int Dim>
+LatticeConstants startLatticeConstants(const CaseConfig& config, double re) {
+  if constexpr (Dim == 2) {
+    return fluidLatticeConstants(config, re);
+  } else {
+    if (config.particles.packing == "square")
+      return latticeConstants<3>(re, config.particles.spacing);
+    throw std::invalid_argument("particles.packing = \"" + config.particles.packing +
+                                "\" is 2D only: use \"square\" in 3D");
+  }
+}
+
 }  // namespace
 
 template <int Dim>
@@ -46,8 +62,8 @@ MpsSolver<Dim>::MpsSolver(const CaseConfig& config)
       gravity_(Vec<Dim>::Zero()),
       re_small_(config.method.re_small * config.particles.spacing),
       re_large_(config.method.re_large * config.particles.spacing),
-      small_(latticeConstants<Dim>(re_small_, l0_)),
-      large_(latticeConstants<Dim>(re_large_, l0_)),
+      small_(startLatticeConstants<Dim>(config, re_small_)),
+      large_(startLatticeConstants<Dim>(config, re_large_)),
       higher_order_laplacian_(
           config.method.ppe_laplacian == "higher-order" ? 2.0 * Dim / large_.inverse_sum : 0.0),
       gradient_(parseGradientVariant(config.method.pressure_gradient)),

@@ -88,13 +88,13 @@ add_test(NAME check_set_generated_probe
 set_tests_properties(check_set_generated_probe PROPERTIES LABELS validation
                      PASS_REGULAR_EXPRESSION "probes \\(5\\): wall_a0, deck_b0, pressure_c0, wave_wp0, volume_r0")
 # check says how long a case settles before t = 0, in steps (those left undamped too), and
-# counts them in its estimate (30 000 settling + 10 000 run steps of 4 443 particles =
-# 1.78e+08 particle-steps).
+# counts them in its estimate (30 000 settling + 10 000 run steps of 4 389 particles =
+# 1.76e+08 particle-steps).
 add_test(NAME check_settle
          COMMAND greenmps check ${CMAKE_SOURCE_DIR}/cases/hydrostatic.toml --set settle.time=6
                  --set settle.free_time=2 --out ${VAL}/check/settle)
 set_tests_properties(check_settle PROPERTIES LABELS validation
-                     PASS_REGULAR_EXPRESSION "settle: 6 s before t = 0 \\(30000 steps of dt, velocities damped, tau = 0.2 s; the last 10000 undamped\\).*1.78e\\+08 particle-steps")
+                     PASS_REGULAR_EXPRESSION "settle: 6 s before t = 0 \\(30000 steps of dt, velocities damped, tau = 0.2 s; the last 10000 undamped\\).*1.76e\\+08 particle-steps")
 # check lists the [method] keys that differ from the defaults, and says when none does.
 add_test(NAME check_method_defaults
          COMMAND greenmps check ${CMAKE_SOURCE_DIR}/cases/hydrostatic.toml --out ${VAL}/check/method-defaults)
@@ -111,14 +111,14 @@ add_test(NAME check_set_unknown_generated_probe
 set_tests_properties(check_set_unknown_generated_probe PROPERTIES LABELS validation
                      PASS_REGULAR_EXPRESSION "^--set probe.c0.radius=3:0: cannot set probe.c0.radius: there is no probe named .c0. .probes: .wall_a0.")
 
-# Hydrostatics (SPEC §4, §6): pressure at a point, wall and floor forces after 0.5 s.
-# The still-water speed criterion (< 1 % of sqrt(gH)) is not met yet: reported, see
-# docs/validation.md; its growth (the trend of the largest speed) is asserted.
+# Hydrostatics (SPEC §4, §6): pressure at a point, wall and floor forces after 0.5 s, and the
+# largest fluid speed below 1 % of sqrt(gH) without growing (the case's hexagonal rows, settled
+# 6 s before t = 0: docs/validation.md).
 add_test(NAME run_hydrostatic
          COMMAND greenmps run ${CMAKE_SOURCE_DIR}/cases/hydrostatic.toml --out ${VAL}/hydrostatic --threads 2
                  --overwrite)
 add_test(NAME validate_hydrostatic
-         COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/hydrostatic.py ${VAL}/hydrostatic --open speed
+         COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/hydrostatic.py ${VAL}/hydrostatic
                  --table ${VAL}/hydrostatic.md --plot ${VAL}/hydrostatic.png)
 # Runs with --threads 2 reserve both cores: OpenMP threads sharing a core spin and crawl.
 set_tests_properties(run_hydrostatic PROPERTIES FIXTURES_SETUP hydrostatic LABELS validation TIMEOUT 900 PROCESSORS 2)

@@ -766,6 +766,7 @@ void expectEqualCases(const CaseConfig& a, const CaseConfig& b) {
   EXPECT_EQ(a.particles.wall_layers, b.particles.wall_layers);
   EXPECT_EQ(a.particles.jitter, b.particles.jitter);
   EXPECT_EQ(a.particles.jitter_seed, b.particles.jitter_seed);
+  EXPECT_EQ(a.particles.packing, b.particles.packing);
   EXPECT_EQ(a.time.step, b.time.step);
   EXPECT_EQ(a.time.end, b.time.end);
   EXPECT_EQ(a.time.output_interval, b.time.output_interval);
@@ -875,13 +876,77 @@ TEST(CaseLoader, CaseToTomlRoundTripsExactly) {
 TEST(CaseLoader, CaseToTomlWritesDefaults) {
   const CaseConfig c = loadCaseFromString(kMinimal, "min.toml");
   const std::string text = caseToToml(c);
-  for (const char* key : {"wall_layers = 3", "courant_action = \"warn\"", "re_large = 4.0",
-                          "ppe_max_iterations = 2000", "max_outside_fraction = 0.01",
-                          "log_every_step = true", "gravity = [0.0, -9.81]"}) {
+  for (const char* key :
+       {"wall_layers = 3", "courant_action = \"warn\"", "re_large = 4.0",
+        "ppe_max_iterations = 2000", "max_outside_fraction = 0.01", "log_every_step = true",
+        "gravity = [0.0, -9.81]", "packing = \"square\""}) {
     EXPECT_NE(text.find(key), std::string::npos) << key << " missing from\n" << text;
   }
   EXPECT_EQ(text.find("[domain]\nmin"), std::string::npos);  // no bounds were given
   expectEqualCases(c, loadCaseFromString(text, "as-run.toml"));
+}
+
+// particles.packing = "hexagonal" (geometry.hpp, fitHexagonalRows): boxes only, that no body
+// reaches into, each with the rows of the first, since pnd0 and λ0 are summed over one lattice.
+TEST(CaseLoader, HexagonalPackingNeedsBoxesOfOneRowLattice) {
+  const std::string head = doc(R"(
+[case]
+name = "t"
+[particles]
+spacing = 0.004
+packing = "hexagonal"
+[time]
+step = 1e-4
+end = 0.1
+[[body]]
+name = "tank"
+tank = { min = [0, 0], max = [0.5, 0.2] }
+[[fluid]]
+name = "water"
+)");  // lines 1-13
+  const std::string water = head + "box = { min = [0, 0], max = [0.5, 0.12] }\n";
+  EXPECT_EQ(loadCaseFromString(water, "t").particles.packing, "hexagonal");
+  EXPECT_EQ(loadCaseFromString(kMinimal, "t").particles.packing, "square");
+  EXPECT_CASE_ERROR("[case]\nname = \"t\"\n[particles]\nspacing = 0.01\npacking = \"hex\"\n",
+                    "case.toml:5: particles.packing = \"hex\" is not one of \"square\", "
+                    "\"hexagonal\"");
+  EXPECT_CASE_ERROR(head + "polygon = [[0.1, 0], [0.4, 0], [0.2, 0.1]]\n",
+                    "case.toml:14: fluid \"water\" is a polygon: particles.packing = "
+                    "\"hexagonal\" fills boxes only; give it as a box, or use particles.packing "
+                    "= \"square\"");
+  // 0.006 m / (1.0746 l0) rounds to one column.
+  EXPECT_CASE_ERROR(head + "box = { min = [0, 0], max = [0.006, 0.12] }\n",
+                    "case.toml:14: fluid \"water\" is too small for hexagonal rows at spacing "
+                    "0.004 m: two columns and one row need a width of at least 0.006447 m and a "
+                    "height of 0.001861 m; make it larger, or use particles.packing = "
+                    "\"square\"");
+  EXPECT_CASE_ERROR(water +
+                        "[[body]]\nname = \"block\"\nbox = { min = [0.2, 0.1], max = [0.3, "
+                        "0.15] }\n",
+                    "case.toml:14: body \"block\" (line 17) reaches into fluid \"water\": "
+                    "particles.packing = \"hexagonal\" fills boxes that no body reaches into; "
+                    "move the body out of the box or split the box, or use particles.packing = "
+                    "\"square\"");
+  // Touching the box is not reaching into it.
+  EXPECT_NO_THROW(loadCaseFromString(
+      water + "[[body]]\nname = \"block\"\nbox = { min = [0.2, 0.12], max = [0.3, 0.15] }\n", "t"));
+  // The first box's rows: 116 columns a = 0.5/116 m apart, 32 rows h = 0.12/32 m apart. A
+  // 0.3 m box would get 70 columns of 0.3/70 m; the message proposes 70 a, which loads.
+  const std::string second = water + "[[fluid]]\nname = \"w2\"\n";
+  const std::string wrong =
+      loadError(second + "box = { min = [0, 0.12], max = [0.3, 0.15] }\n").what();
+  EXPECT_EQ(wrong.rfind("case.toml:17: fluid \"w2\" gets hexagonal rows a = 0.00428571 m apart "
+                        "and h = 0.00375 m, fluid \"water\" (line 12) a = 0.00431034 m",
+                        0),
+            0u)
+      << wrong;
+  EXPECT_NE(wrong.find("(0.301724138 m by 0.03 m would do)"), std::string::npos) << wrong;
+  EXPECT_NO_THROW(
+      loadCaseFromString(second + "box = { min = [0, 0.12], max = [0.301724138, 0.15] }\n", "t"));
+  // Written and read back.
+  const CaseConfig c = loadCaseFromString(water, "t");
+  EXPECT_NE(caseToToml(c).find("\npacking = \"hexagonal\"\n"), std::string::npos);
+  expectEqualCases(c, loadCaseFromString(caseToToml(c), "as-run.toml"));
 }
 
 // [settle] is off by default and then absent from the case as run (so that the cases of earlier

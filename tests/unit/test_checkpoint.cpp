@@ -290,15 +290,15 @@ TEST(Checkpoint, RefusesAnotherCaseNamingTheLine) {
 }
 
 TEST(Checkpoint, ResumesTheCaseOfAnEarlierVersionWithoutTheKeysAddedSince) {
-  // An earlier version wrote no particles.jitter / jitter_seed (added with their defaults,
-  // which keep its behaviour): the same case, so the resume goes on. A value that differs
+  // An earlier version wrote no particles.jitter / jitter_seed / packing (added with their
+  // defaults, which keep its behaviour): the same case, so the resume goes on. A value that differs
   // from the default is still refused, naming the line.
   const fs::path dir = freshDir("olderversion");
   CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.02);
   const Particles<2> built = buildParticles(c);
   writeCheckpoint(dir, c, sampleState(), built, built.position);
   Checkpoint k = readCheckpoint(dir);
-  for (const std::string line : {"jitter = 0.0\n", "jitter_seed = 1\n"}) {
+  for (const std::string line : {"jitter = 0.0\n", "jitter_seed = 1\n", "packing = \"square\"\n"}) {
     const auto at = k.case_text.find(line);
     ASSERT_NE(at, std::string::npos) << k.case_text;
     k.case_text.erase(at, line.size());

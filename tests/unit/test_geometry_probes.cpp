@@ -2,6 +2,7 @@
 // hand-checkable configurations.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "case_loader.hpp"
@@ -99,6 +100,69 @@ TEST(Geometry, JitterMovesOnlyFluidWithinItsAmplitudeAndFollowsTheSeed) {
   const Vec<2> d0 = a.position[first] - lattice.position[first];
   EXPECT_NEAR(d0[0], bound * 0.508770608305716, 1e-16);  // positions ~0.1 m: ulp 1.4e-17
   EXPECT_NEAR(d0[1], bound * 0.8986024057852884, 1e-16);
+}
+
+// particles.packing = "hexagonal" in the hydrostatic tank (0.5 x 0.12 m of water, l0 = 4 mm):
+// 0.5 / (1.0746 l0) = 116.3 columns and 0.12 / (0.9306 l0) = 32.2 rows round to 116 and 32;
+// 16 rows of 116 and 16 of 115, at a/2 (a) from the sides and h/2 from floor and surface; the
+// walls are those of the square packing; the pnd of every particle farther than r_e from the
+// box's sides, summed over the built particles, is the lattice's pnd0.
+TEST(Geometry, HexagonalRowsFillTheBoxAndGiveTheLatticePnd0) {
+  auto c = test::tankCase(0.5, 0.12, 0.2, 0.004);
+  const Particles<2> square = buildParticles(c);
+  c.particles.packing = "hexagonal";
+  const Particles<2> p = buildParticles(c);
+  const HexagonalRows rows = fitHexagonalRows(0.5, 0.12, 0.004);
+  EXPECT_EQ(rows.columns, 116);
+  EXPECT_EQ(rows.rows, 32);
+  EXPECT_DOUBLE_EQ(rows.a, 0.5 / 116);
+  EXPECT_DOUBLE_EQ(rows.h, 0.12 / 32);
+  EXPECT_EQ(p.count(Kind::fluid), 16u * 116u + 16u * 115u);
+  EXPECT_EQ(p.count(Kind::wall), square.count(Kind::wall));
+  EXPECT_EQ(p.count(Kind::dummy), square.count(Kind::dummy));
+  double x0 = 1.0, x1 = -1.0, y0 = 1.0, y1 = -1.0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.kind[i] == Kind::fluid) {
+      x0 = std::min(x0, p.position[i][0]);
+      x1 = std::max(x1, p.position[i][0]);
+      y0 = std::min(y0, p.position[i][1]);
+      y1 = std::max(y1, p.position[i][1]);
+    }
+  EXPECT_NEAR(x0, rows.a / 2, 1e-12);
+  EXPECT_NEAR(x1, 0.5 - rows.a / 2, 1e-12);
+  EXPECT_NEAR(y0, rows.h / 2, 1e-12);
+  EXPECT_NEAR(y1, 0.12 - rows.h / 2, 1e-12);
+  // Fluid pairs no closer than the rows' nearest distance, min(a, |(a/2, h)|) = a = 1.0776 l0;
+  // fluid and wall no closer than the floor's gap, h/2 + l0/2 = 0.969 l0 (the sides' is a/2 +
+  // l0/2 = 1.039 l0), and about that close where a column stands over a floor node (116
+  // columns over 125 nodes: one within 0.1 l0 sideways, √(0.969² + 0.1²) < 0.975 l0).
+  double fluid_fluid = 1.0, fluid_wall = 1.0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      if (p.kind[i] != Kind::fluid && p.kind[j] != Kind::fluid) continue;
+      const double r = (p.position[j] - p.position[i]).norm();
+      double& nearest = p.kind[i] == p.kind[j] ? fluid_fluid : fluid_wall;
+      nearest = std::min(nearest, r);
+    }
+  EXPECT_NEAR(fluid_fluid, rows.a, 1e-12);
+  EXPECT_GE(fluid_wall, (rows.h + 0.004) / 2 - 1e-12);
+  EXPECT_LT(fluid_wall, 0.975 * 0.004);
+  const double re = 2.1 * 0.004;
+  const LatticeConstants lattice = fluidLatticeConstants(c, re);
+  EXPECT_NEAR(lattice.pnd0, rowLatticeConstants(re, {rows.a, rows.h, 0.5}).pnd0, 0.0);
+  std::size_t interior = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const auto& xi = p.position[i];
+    if (p.kind[i] != Kind::fluid || xi[0] < re || xi[0] > 0.5 - re || xi[1] < re ||
+        xi[1] > 0.12 - re)
+      continue;
+    double pnd = 0.0;
+    for (std::size_t j = 0; j < p.size(); ++j)
+      if (j != i) pnd += weight((p.position[j] - xi).norm(), re);
+    EXPECT_NEAR(pnd, lattice.pnd0, 1e-9) << "particle at " << xi.transpose();
+    ++interior;
+  }
+  EXPECT_GT(interior, 3000u);
 }
 
 TEST(Geometry, WallFaceAreasSumToWettedLengths) {
@@ -228,6 +292,20 @@ TEST(Probes, VolumeElevationAndFront) {
   EXPECT_NEAR(createProbe<2>(e, c)->sample(p)[0], 0.04, 1e-12);
   ProbeConfig fr = probe("front");
   EXPECT_NEAR(createProbe<2>(fr, c)->sample(p)[0], 0.1, 1e-12);
+}
+
+// A particle of the hexagonal rows stands for a h of fluid: the whole box's volume is W H less
+// the one particle each odd row lacks (16 a h, 0.43 % of it).
+TEST(Probes, VolumeCountsTheHexagonalRowsParticleArea) {
+  auto c = test::tankCase(0.5, 0.12, 0.2, 0.004);
+  c.particles.packing = "hexagonal";
+  const Particles<2> p = buildParticles(c);
+  ProbeConfig v = probe("volume");
+  v.has_region = true;
+  v.region_min = {0.0, 0.0};
+  v.region_max = {0.5, 0.12};
+  const double a = 0.5 / 116, h = 0.12 / 32;
+  EXPECT_NEAR(createProbe<2>(v, c)->sample(p)[0], 0.5 * 0.12 - 16 * a * h, 1e-12);
 }
 
 TEST(Probes, AWidthAddsTheLoadsOverItBesideThePerUnitWidthColumns) {
