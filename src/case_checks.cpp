@@ -71,9 +71,9 @@ bool reachesInto(const Shape& s, const Bounds& fb, double wall_thickness) {
                          {s.max[0] + wall_thickness, s.max[1]}});
 }
 
-/// particles.packing = "hexagonal": every fluid a box that no body reaches into, large enough
-/// for two columns and a row, whose fitted rows (fitHexagonalRows) are those of the first
-/// fluid, since pnd0 and λ0 are summed over one row lattice.
+/// particles.packing = "hexagonal": every fluid a box that no body or other fluid reaches into,
+/// large enough for two columns and a row, whose fitted rows (fitHexagonalRows) are those of
+/// the first fluid, since pnd0 and λ0 are summed over one row lattice.
 void checkHexagonalFluids(const CaseConfig& c, const std::vector<TableReader>& fluid_tables) {
   const double l0 = c.particles.spacing;
   const std::string other = ", or use particles.packing = \"square\"";
@@ -107,6 +107,14 @@ void checkHexagonalFluids(const CaseConfig& c, const std::vector<TableReader>& f
                             "reaches into; move the body out of the box or split the box" +
                             other);
         }
+    for (std::size_t j = 0; j < i; ++j)
+      if (reachesInto(c.fluids[j].shape, boundsOf(f.shape), 0.0)) {
+        r.fail("box", name + " overlaps fluid " + inQuotes(c.fluids[j].name) + " (line " +
+                          std::to_string(c.fluids[j].line) +
+                          "): the hexagonal rows fill each box on its own, and overlapping boxes "
+                          "would put particles on top of each other; make the boxes meet" +
+                          other);
+      }
     if (i == 0) {
       first = rows;
       continue;

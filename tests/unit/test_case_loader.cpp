@@ -943,6 +943,12 @@ name = "water"
   EXPECT_NE(wrong.find("(0.301724138 m by 0.03 m would do)"), std::string::npos) << wrong;
   EXPECT_NO_THROW(
       loadCaseFromString(second + "box = { min = [0, 0.12], max = [0.301724138, 0.15] }\n", "t"));
+  // Boxes that overlap would double the particles there; boxes that meet are fine.
+  EXPECT_CASE_ERROR(second + "box = { min = [0.2, 0.1], max = [0.301724138, 0.15] }\n",
+                    "case.toml:17: fluid \"w2\" overlaps fluid \"water\" (line 12): the hexagonal "
+                    "rows fill each box on its own, and overlapping boxes would put particles on "
+                    "top of each other; make the boxes meet, or use particles.packing = "
+                    "\"square\"");
   // Written and read back.
   const CaseConfig c = loadCaseFromString(water, "t");
   EXPECT_NE(caseToToml(c).find("\npacking = \"hexagonal\"\n"), std::string::npos);
