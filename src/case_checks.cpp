@@ -71,11 +71,37 @@ bool reachesInto(const Shape& s, const Bounds& fb, double wall_thickness) {
                          {s.max[0] + wall_thickness, s.max[1]}});
 }
 
-/// particles.packing = "hexagonal": every fluid a box that no body or other fluid reaches into,
-/// large enough for two columns and a row, whose fitted rows (fitHexagonalRows) are those of
-/// the first fluid, since pnd0 and λ0 are summed over one row lattice.
+/// Closed intervals meeting in both axes: boxes that overlap or touch.
+bool meets(const Bounds& u, const Bounds& v) {
+  for (int d = 0; d < 2; ++d)
+    if (u.max[d] < v.min[d] - kGeometryTolerance || v.max[d] < u.min[d] - kGeometryTolerance)
+      return false;
+  return true;
+}
+
+/// A width (or height) near `size` whose fit (fitHexagonalRows, rounding by `regular`) gives
+/// exactly the spacing `spacing` and that is a multiple of l0 (the sides on lattice lines):
+/// n spacing for the n nearest size / spacing that does; 0 when none within three of it does.
+double fittingSize(double size, double spacing, double regular, double l0) {
+  const long n0 = std::lround(size / spacing);
+  for (long dn = 0; dn <= 3; ++dn)
+    for (const long n : {n0 - dn, n0 + dn}) {
+      const double v = static_cast<double>(n) * spacing;
+      if (n >= 1 && std::lround(v / regular) == n &&
+          std::abs(v - std::round(v / l0) * l0) <= 1e-6 * l0)
+        return v;
+    }
+  return 0.0;
+}
+
+/// particles.packing = "hexagonal": every fluid a box with its sides on lattice lines (multiples
+/// of l0, where the bodies' faces are built), that no body or other fluid box reaches into or
+/// touches, whose fitted rows (fitHexagonalRows) are within 10 % of the regular hexagon's
+/// spacings and are those of the first fluid, since pnd0 and λ0 are summed over one row lattice.
 void checkHexagonalFluids(const CaseConfig& c, const std::vector<TableReader>& fluid_tables) {
   const double l0 = c.particles.spacing;
+  const double regular_a = kHexagonalSpacing * l0;
+  const double regular_h = kHexagonalSpacing * std::sqrt(3.0) / 2.0 * l0;
   const std::string other = ", or use particles.packing = \"square\"";
   HexagonalRows first;
   for (std::size_t i = 0; i < c.fluids.size(); ++i) {
@@ -88,15 +114,28 @@ void checkHexagonalFluids(const CaseConfig& c, const std::vector<TableReader>& f
                                "as a box" +
                                other);
     }
+    for (int d = 0; d < 2; ++d)
+      for (const double side : {f.shape.min[d], f.shape.max[d]}) {
+        const double nearest = std::round(side / l0) * l0;
+        if (std::abs(side - nearest) > 1e-6 * l0) {
+          r.fail("box", name + ": its side " + (d == 0 ? "x" : "y") + " = " + format("%.9g", side) +
+                            " m is not on a multiple of l0 = " + format("%g", l0) +
+                            " m, where bodies' faces are built; the hexagonal rows keep a/2 and "
+                            "h/2 from the walls only when the box's sides are there: move it to " +
+                            format("%.9g", nearest) + " m" + other);
+        }
+      }
     const double width = f.shape.max[0] - f.shape.min[0];
     const double height = f.shape.max[1] - f.shape.min[1];
     const HexagonalRows rows = fitHexagonalRows(width, height, l0);
-    if (rows.columns < 2 || rows.rows < 1) {
-      r.fail("box", name + " is too small for hexagonal rows at spacing " + format("%g", l0) +
-                        " m: two columns and one row need a width of at least " +
-                        format("%.4g", 1.5 * kHexagonalSpacing * l0) + " m and a height of " +
-                        format("%.4g", 0.25 * std::sqrt(3.0) * kHexagonalSpacing * l0) +
-                        " m; make it larger" + other);
+    auto near = [](double u, double v) { return std::abs(u / v - 1.0) <= 0.1; };
+    if (!(near(rows.a, regular_a) && near(rows.h, regular_h) &&
+          near(rows.h / rows.a, std::sqrt(3.0) / 2.0))) {
+      r.fail("box", name + " fits hexagonal rows a = " + format("%.4g", rows.a / l0) +
+                        " l0 apart and h = " + format("%.4g", rows.h / l0) +
+                        " l0, more than 10 % from the regular hexagon's (a = 1.0746 l0, h = "
+                        "0.9306 l0, h/a = 0.866): make it larger" +
+                        other);
     }
     for (std::size_t b = 0; b < c.bodies.size(); ++b)
       for (const Shape& s : c.bodies[b].shapes)
@@ -108,11 +147,12 @@ void checkHexagonalFluids(const CaseConfig& c, const std::vector<TableReader>& f
                             other);
         }
     for (std::size_t j = 0; j < i; ++j)
-      if (reachesInto(c.fluids[j].shape, boundsOf(f.shape), 0.0)) {
-        r.fail("box", name + " overlaps fluid " + inQuotes(c.fluids[j].name) + " (line " +
+      if (meets(boundsOf(c.fluids[j].shape), boundsOf(f.shape))) {
+        r.fail("box", name + " meets fluid " + inQuotes(c.fluids[j].name) + " (line " +
                           std::to_string(c.fluids[j].line) +
-                          "): the hexagonal rows fill each box on its own, and overlapping boxes "
-                          "would put particles on top of each other; make the boxes meet" +
+                          "): the hexagonal rows fill each box on its own, and the rows of boxes "
+                          "that meet or overlap do not join into one lattice; make them one box "
+                          "or keep them apart" +
                           other);
       }
     if (i == 0) {
@@ -122,16 +162,23 @@ void checkHexagonalFluids(const CaseConfig& c, const std::vector<TableReader>& f
     // To 1e-6: pnd0 and λ0 then differ by about as much, far below what the fill changes.
     auto same = [](double u, double v) { return std::abs(u - v) <= 1e-6 * v; };
     if (!same(rows.a, first.a) || !same(rows.h, first.h)) {
-      const double w = static_cast<double>(std::max(2L, std::lround(width / first.a))) * first.a;
-      const double ht = static_cast<double>(std::max(1L, std::lround(height / first.h))) * first.h;
-      r.fail("box", name + " gets hexagonal rows a = " + format("%.6g", rows.a) +
-                        " m apart and h = " + format("%.6g", rows.h) + " m, fluid " +
-                        inQuotes(c.fluids[0].name) + " (line " + std::to_string(c.fluids[0].line) +
-                        ") a = " + format("%.6g", first.a) +
-                        " m and h = " + format("%.6g", first.h) +
-                        " m: pnd0 and lambda0 are summed over one row lattice per case; make "
-                        "its width a multiple of a and its height of h (" +
-                        format("%.9g", w) + " m by " + format("%.9g", ht) + " m would do)" + other);
+      const double w = fittingSize(width, first.a, regular_a, l0);
+      const double ht = fittingSize(height, first.h, regular_h, l0);
+      r.fail(
+          "box",
+          name + " gets hexagonal rows a = " + format("%.6g", rows.a) +
+              " m apart and h = " + format("%.6g", rows.h) + " m, fluid " +
+              inQuotes(c.fluids[0].name) + " (line " + std::to_string(c.fluids[0].line) +
+              ") a = " + format("%.6g", first.a) + " m and h = " + format("%.6g", first.h) +
+              " m: pnd0 and lambda0 are summed over one row lattice per case; " +
+              (w > 0.0 && ht > 0.0
+                   ? "make its width a multiple of a and its height of h (" + format("%.9g", w) +
+                         " m by " + format("%.9g", ht) + " m would do)"
+                   : "no box near its size with its sides on multiples of l0 fits those "
+                     "rows; give it the first fluid's size (" +
+                         format("%.9g", first.a * static_cast<double>(first.columns)) + " m by " +
+                         format("%.9g", first.h * static_cast<double>(first.rows)) + " m)") +
+              other);
     }
   }
 }

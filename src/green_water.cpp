@@ -247,6 +247,17 @@ std::optional<GreenWaterConfig> readGreenWater(const TableReader& top) {
                          named(in(0.0, g.a0_height, "[]"), "", "green_water.a0_height"));
   g.resolution = r.number("resolution", 0.0, greaterThan(0.0));
   readProtection(r, g);
+  // The hexagonal rows fill fluid boxes that no body reaches into and that meet no other box:
+  // the green-water tank's fluids meet the structure and each other.
+  if (top.has("particles")) {
+    const TableReader particles = top.subTable("particles");
+    if (particles.has("packing") && particles.string("packing", "square") == "hexagonal") {
+      particles.fail("packing",
+                     "particles.packing = \"hexagonal\" is for still water in a box; a "
+                     "[green_water] case's fluids meet the structure and each other, and it is "
+                     "built on the square lattice: use \"square\"");
+    }
+  }
 
   if (g.resolution > 0.0) {
     // The implied spacing obeys particles.spacing's own range, so that the case as run, which

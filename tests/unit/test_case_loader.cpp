@@ -914,12 +914,18 @@ name = "water"
                     "case.toml:14: fluid \"water\" is a polygon: particles.packing = "
                     "\"hexagonal\" fills boxes only; give it as a box, or use particles.packing "
                     "= \"square\"");
-  // 0.006 m / (1.0746 l0) rounds to one column.
-  EXPECT_CASE_ERROR(head + "box = { min = [0, 0], max = [0.006, 0.12] }\n",
-                    "case.toml:14: fluid \"water\" is too small for hexagonal rows at spacing "
-                    "0.004 m: two columns and one row need a width of at least 0.006447 m and a "
-                    "height of 0.001861 m; make it larger, or use particles.packing = "
-                    "\"square\"");
+  // A side off the lattice lines, where the walls' faces are built, would put the rows closer
+  // to a wall than a/2 + l0/2.
+  EXPECT_CASE_ERROR(head + "box = { min = [0, 0], max = [0.5, 0.1221] }\n",
+                    "case.toml:14: fluid \"water\": its side y = 0.1221 m is not on a multiple of "
+                    "l0 = 0.004 m, where bodies' faces are built; the hexagonal rows keep a/2 and "
+                    "h/2 from the walls only when the box's sides are there: move it to 0.124 m, "
+                    "or use particles.packing = \"square\"");
+  // One l0 square: one column and one row, a = h = l0, h/a = 1.
+  EXPECT_CASE_ERROR(head + "box = { min = [0, 0], max = [0.004, 0.004] }\n",
+                    "case.toml:14: fluid \"water\" fits hexagonal rows a = 1 l0 apart and h = 1 "
+                    "l0, more than 10 % from the regular hexagon's (a = 1.0746 l0, h = 0.9306 l0, "
+                    "h/a = 0.866): make it larger, or use particles.packing = \"square\"");
   EXPECT_CASE_ERROR(water +
                         "[[body]]\nname = \"block\"\nbox = { min = [0.2, 0.1], max = [0.3, "
                         "0.15] }\n",
@@ -929,26 +935,26 @@ name = "water"
                     "\"square\"");
   // Touching the box is not reaching into it.
   EXPECT_NO_THROW(loadCaseFromString(
-      water + "[[body]]\nname = \"block\"\nbox = { min = [0.2, 0.12], max = [0.3, 0.15] }\n", "t"));
+      water + "[[body]]\nname = \"block\"\nbox = { min = [0.2, 0.12], max = [0.3, 0.16] }\n", "t"));
   // The first box's rows: 116 columns a = 0.5/116 m apart, 32 rows h = 0.12/32 m apart. A
-  // 0.3 m box would get 70 columns of 0.3/70 m; the message proposes 70 a, which loads.
+  // 0.3 m box gets 70 columns of 0.3/70 m; no width near it on the lattice lines fits a (only
+  // multiples of 116 a do), so the message proposes the first box's size.
   const std::string second = water + "[[fluid]]\nname = \"w2\"\n";
   const std::string wrong =
-      loadError(second + "box = { min = [0, 0.12], max = [0.3, 0.15] }\n").what();
+      loadError(second + "box = { min = [0, 0.14], max = [0.3, 0.16] }\n").what();
   EXPECT_EQ(wrong.rfind("case.toml:17: fluid \"w2\" gets hexagonal rows a = 0.00428571 m apart "
-                        "and h = 0.00375 m, fluid \"water\" (line 12) a = 0.00431034 m",
+                        "and h = 0.004 m, fluid \"water\" (line 12) a = 0.00431034 m",
                         0),
             0u)
       << wrong;
-  EXPECT_NE(wrong.find("(0.301724138 m by 0.03 m would do)"), std::string::npos) << wrong;
-  EXPECT_NO_THROW(
-      loadCaseFromString(second + "box = { min = [0, 0.12], max = [0.301724138, 0.15] }\n", "t"));
-  // Boxes that overlap would double the particles there; boxes that meet are fine.
-  EXPECT_CASE_ERROR(second + "box = { min = [0.2, 0.1], max = [0.301724138, 0.15] }\n",
-                    "case.toml:17: fluid \"w2\" overlaps fluid \"water\" (line 12): the hexagonal "
-                    "rows fill each box on its own, and overlapping boxes would put particles on "
-                    "top of each other; make the boxes meet, or use particles.packing = "
-                    "\"square\"");
+  EXPECT_NE(wrong.find("give it the first fluid's size (0.5 m by 0.12 m)"), std::string::npos)
+      << wrong;
+  // Boxes that meet or overlap: their rows would not join into one lattice.
+  EXPECT_CASE_ERROR(second + "box = { min = [0.2, 0.12], max = [0.3, 0.16] }\n",
+                    "case.toml:17: fluid \"w2\" meets fluid \"water\" (line 12): the hexagonal "
+                    "rows fill each box on its own, and the rows of boxes that meet or overlap do "
+                    "not join into one lattice; make them one box or keep them apart, or use "
+                    "particles.packing = \"square\"");
   // Written and read back.
   const CaseConfig c = loadCaseFromString(water, "t");
   EXPECT_NE(caseToToml(c).find("\npacking = \"hexagonal\"\n"), std::string::npos);

@@ -147,22 +147,28 @@ TEST(Geometry, HexagonalRowsFillTheBoxAndGiveTheLatticePnd0) {
   EXPECT_NEAR(fluid_fluid, rows.a, 1e-12);
   EXPECT_GE(fluid_wall, (rows.h + 0.004) / 2 - 1e-12);
   EXPECT_LT(fluid_wall, 0.975 * 0.004);
-  const double re = 2.1 * 0.004;
-  const LatticeConstants lattice = fluidLatticeConstants(c, re);
-  EXPECT_NEAR(lattice.pnd0, rowLatticeConstants(re, {rows.a, rows.h, 0.5}).pnd0, 0.0);
-  std::size_t interior = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const auto& xi = p.position[i];
-    if (p.kind[i] != Kind::fluid || xi[0] < re || xi[0] > 0.5 - re || xi[1] < re ||
-        xi[1] > 0.12 - re)
-      continue;
-    double pnd = 0.0;
-    for (std::size_t j = 0; j < p.size(); ++j)
-      if (j != i) pnd += weight((p.position[j] - xi).norm(), re);
-    EXPECT_NEAR(pnd, lattice.pnd0, 1e-9) << "particle at " << xi.transpose();
-    ++interior;
+  // Both radii: r_e,small for pnd, r_e,large (4 l0) for the Laplacian's pnd0 and λ0.
+  for (const double re : {2.1 * 0.004, 4.0 * 0.004}) {
+    const LatticeConstants lattice = fluidLatticeConstants(c, re);
+    std::size_t interior = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const auto& xi = p.position[i];
+      if (p.kind[i] != Kind::fluid || xi[0] < re || xi[0] > 0.5 - re || xi[1] < re ||
+          xi[1] > 0.12 - re)
+        continue;
+      double pnd = 0.0, wr2 = 0.0;
+      for (std::size_t j = 0; j < p.size(); ++j) {
+        const double r = (p.position[j] - xi).norm();
+        if (j == i) continue;
+        pnd += weight(r, re);
+        wr2 += weight(r, re) * r * r;
+      }
+      EXPECT_NEAR(pnd, lattice.pnd0, 1e-9) << "particle at " << xi.transpose() << ", r_e " << re;
+      EXPECT_NEAR(wr2 / pnd, lattice.lambda0, 1e-9 * lattice.lambda0) << xi.transpose();
+      ++interior;
+    }
+    EXPECT_GT(interior, re < 0.01 ? 3000u : 2000u);
   }
-  EXPECT_GT(interior, 3000u);
 }
 
 TEST(Geometry, WallFaceAreasSumToWettedLengths) {

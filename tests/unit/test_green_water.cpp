@@ -141,6 +141,20 @@ TEST(GreenWater, UserProbesAndBodiesAreKept) {
   }
 }
 
+// The hexagonal rows fill boxes apart from bodies and from each other: a green-water case's
+// fluids are neither, and the case refuses the packing at its line.
+TEST(GreenWater, RefusesTheHexagonalPacking) {
+  try {
+    loadCaseFromString(gwCase(0.3, 16, "[particles]\npacking = \"hexagonal\"\n"), "c.toml");
+    FAIL() << "loaded";
+  } catch (const CaseError& e) {
+    EXPECT_STREQ(e.what(),
+                 "c.toml:10: particles.packing = \"hexagonal\" is for still water in a box; a "
+                 "[green_water] case's fluids meet the structure and each other, and it is built "
+                 "on the square lattice: use \"square\"");
+  }
+}
+
 TEST(GreenWater, OverridesReachTheGeneratedElementsByName) {
   // The probes, bodies and fluids [green_water] generates are not in the file: an override
   // that names one is applied once the table is expanded, and checked as the file's are.

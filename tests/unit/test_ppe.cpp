@@ -962,3 +962,16 @@ TEST(Ppe, ColumnsTooFarForOffsetsAreStoredWide) {
     EXPECT_NEAR(a_shuffled.diag[r], a_sorted.diag[q], 1e-12 * a_sorted.diag[q]);
   }
 }
+
+// The solver takes pnd0 and λ0 from the lattice the fluid starts on: with the hexagonal rows
+// those of the rows (fluidLatticeConstants), not the square lattice's.
+TEST(Solver, TakesTheConstantsOfTheFluidsPacking) {
+  CaseConfig c = test::tankCase(0.5, 0.12, 0.2, 0.004);
+  const MpsSolver<2> square{c};
+  EXPECT_EQ(square.small().pnd0, latticeConstants<2>(2.1 * 0.004, 0.004).pnd0);
+  c.particles.packing = "hexagonal";
+  const MpsSolver<2> rows{c};
+  EXPECT_EQ(rows.small().pnd0, fluidLatticeConstants(c, 2.1 * 0.004).pnd0);
+  EXPECT_EQ(rows.large().lambda0, fluidLatticeConstants(c, 4.0 * 0.004).lambda0);
+  EXPECT_NEAR(rows.small().pnd0, 6.4014, 5e-5);  // not the square lattice's 6.5397
+}

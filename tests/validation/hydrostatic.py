@@ -19,6 +19,7 @@ import argparse
 import math
 import os
 import sys
+import tomllib
 import xml.etree.ElementTree as ET
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -107,12 +108,17 @@ def row_spread(run_dir, rho_g_h):
     pf = p[fluid]
     if len(y) == 0:
         return float("nan"), 0
-    # Particles stay near their rows in still water: bin by y in rows of the case's spacing
-    # (the median gap of the rearranged y values is finer than a row and splits rows).
-    with open(os.path.join(run_dir, "case.toml")) as f:
-        spacing = next(float(l.split("=")[1].split("#")[0]) for l in f
-                       if l.strip().startswith("spacing"))
-    bins = np.round((y - y.min()) / spacing).astype(int)
+    # Particles stay near their rows in still water: bin by y in rows of the case's spacing,
+    # or of the fitted hexagonal rows, h = H / round(H / (0.9306 l0)) (src/packing.hpp; the
+    # median gap of the rearranged y values is finer than a row and splits rows).
+    with open(os.path.join(run_dir, "case.toml"), "rb") as f:
+        case = tomllib.load(f)
+    row = case["particles"]["spacing"]
+    if case["particles"].get("packing") == "hexagonal":
+        box = case["fluid"][0]["box"]
+        height = box["max"][1] - box["min"][1]
+        row = height / round(height / (0.9306048591020996 * row))
+    bins = np.round((y - y.min()) / row).astype(int)
     worst = 0.0
     rows = 0
     top = bins.max()
