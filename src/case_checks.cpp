@@ -101,7 +101,7 @@ double fittingSize(double size, double spacing, double regular, double l0) {
 void checkHexagonalFluids(const CaseConfig& c, const std::vector<TableReader>& fluid_tables) {
   const double l0 = c.particles.spacing;
   const double regular_a = kHexagonalSpacing * l0;
-  const double regular_h = kHexagonalSpacing * std::sqrt(3.0) / 2.0 * l0;
+  const double regular_h = kHexagonalRowSpacing * l0;
   const std::string other = ", or use particles.packing = \"square\"";
   HexagonalRows first;
   for (std::size_t i = 0; i < c.fluids.size(); ++i) {
@@ -125,12 +125,10 @@ void checkHexagonalFluids(const CaseConfig& c, const std::vector<TableReader>& f
                             format("%.9g", nearest) + " m" + other);
         }
       }
-    const double width = f.shape.max[0] - f.shape.min[0];
-    const double height = f.shape.max[1] - f.shape.min[1];
-    const HexagonalRows rows = fitHexagonalRows(width, height, l0);
+    const HexagonalRows rows = fitHexagonalRows(f.shape, l0);
     auto near = [](double u, double v) { return std::abs(u / v - 1.0) <= 0.1; };
     if (!(near(rows.a, regular_a) && near(rows.h, regular_h) &&
-          near(rows.h / rows.a, std::sqrt(3.0) / 2.0))) {
+          near(rows.h / rows.a, kHexagonalRowSpacing / kHexagonalSpacing))) {
       r.fail("box", name + " fits hexagonal rows a = " + format("%.4g", rows.a / l0) +
                         " l0 apart and h = " + format("%.4g", rows.h / l0) +
                         " l0, more than 10 % from the regular hexagon's (a = 1.0746 l0, h = "
@@ -162,8 +160,8 @@ void checkHexagonalFluids(const CaseConfig& c, const std::vector<TableReader>& f
     // To 1e-6: pnd0 and λ0 then differ by about as much, far below what the fill changes.
     auto same = [](double u, double v) { return std::abs(u - v) <= 1e-6 * v; };
     if (!same(rows.a, first.a) || !same(rows.h, first.h)) {
-      const double w = fittingSize(width, first.a, regular_a, l0);
-      const double ht = fittingSize(height, first.h, regular_h, l0);
+      const double w = fittingSize(f.shape.max[0] - f.shape.min[0], first.a, regular_a, l0);
+      const double ht = fittingSize(f.shape.max[1] - f.shape.min[1], first.h, regular_h, l0);
       r.fail(
           "box",
           name + " gets hexagonal rows a = " + format("%.6g", rows.a) +

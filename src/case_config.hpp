@@ -71,7 +71,7 @@ struct ParticlesConfig {
   int jitter_seed = 1;
   // How fluid regions are filled: "square" (the lattice of spacing l0 the bodies are built
   // on) or "hexagonal" (rows fitted to each fluid box, pnd0 and λ0 summed over them:
-  // geometry.hpp, fitHexagonalRows; docs/case-format.md).
+  // packing.hpp, fitHexagonalRows; docs/case-format.md).
   std::string packing = "square";
 };
 

@@ -253,7 +253,7 @@ Vec<2> faceArea(const Lattice& lat, long i, long j, const std::vector<std::int32
 /// Adds the hexagonal rows of fitHexagonalRows in a box fluid region; returns how many.
 std::size_t addHexagonalRows(Particles<2>& p, const FluidRegion& f, double l0) {
   const Shape& s = f.shape;
-  const HexagonalRows rows = fitHexagonalRows(s.max[0] - s.min[0], s.max[1] - s.min[1], l0);
+  const HexagonalRows rows = fitHexagonalRows(s, l0);
   const Vec<2> velocity(f.velocity[0], f.velocity[1]);
   std::size_t added = 0;
   for (long k = 0; k < rows.rows; ++k) {
@@ -274,7 +274,7 @@ RowLattice fluidLattice(const CaseConfig& config) {
   const double l0 = config.particles.spacing;
   if (config.particles.packing != "hexagonal" || config.fluids.empty()) return {l0, l0, 0.0};
   const Shape& s = config.fluids.front().shape;
-  const HexagonalRows rows = fitHexagonalRows(s.max[0] - s.min[0], s.max[1] - s.min[1], l0);
+  const HexagonalRows rows = fitHexagonalRows(s, l0);
   return {rows.a, rows.h, 0.5};
 }
 

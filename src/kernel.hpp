@@ -40,7 +40,7 @@ LatticeConstants latticeConstants(double re, double l0);
 
 /// A 2D lattice of rows `h` apart, points `a` apart along each row, every odd row offset
 /// along the row by `shift` a: the square lattice is {l0, l0, 0}; the hexagonal rows of
-/// particles.packing = "hexagonal" are {a, h, ½} (geometry.hpp, fitHexagonalRows).
+/// particles.packing = "hexagonal" are {a, h, ½} (packing.hpp, fitHexagonalRows).
 struct RowLattice {
   double a = 0.0;      // [m]
   double h = 0.0;      // [m]
