@@ -161,6 +161,16 @@ add_test(NAME determinism_dam_break
                  --set "method.ppe_laplacian=\"higher-order\"")
 set_tests_properties(determinism_hydrostatic determinism_dam_break PROPERTIES LABELS validation TIMEOUT 600 PROCESSORS 2)
 
+# The golden record (tests/validation/golden.json): the SHA-256 of every series and snapshot of
+# the dam break to 0.3 s, the hydrostatic case to 0.6 s and C4 at h1/l0 = 16 to 0.6 s, so that
+# a change meant to change no result is shown to change none. Skipped (77) on a compiler or CPU
+# other than the record's; `golden.py GREENMPS DIR --regenerate` rewrites it, only in a commit
+# that means to change the results and says why.
+add_test(NAME golden_record
+         COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/golden.py $<TARGET_FILE:greenmps> ${VAL}/golden)
+set_tests_properties(golden_record PROPERTIES LABELS validation TIMEOUT 900 PROCESSORS 2
+                     SKIP_RETURN_CODE 77)
+
 # [settle] against its closed form: a blob translating without gravity keeps its mean velocity
 # u0 exp(-N dt/tau) and displacement to rounding (the forces between particles cancel in pairs),
 # and with the last M steps free (settle.free_time) u0 exp(-(N - M) dt/tau); with
