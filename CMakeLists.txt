@@ -50,31 +50,31 @@ add_custom_target(greenmps_version
 
 # The one core library: the app, every test and every benchmark link it.
 add_library(greenmps_core
-  src/bench.cpp
-  src/case_checks.cpp
-  src/case_loader.cpp
-  src/case_writer.cpp
-  src/checkpoint.cpp
-  src/diagnose.cpp
-  src/estimate.cpp
-  src/green_water.cpp
-  src/toml_reader.cpp
-  src/geometry.cpp
-  src/kernel.cpp
-  src/neighbors.cpp
-  src/ppe.cpp
-  src/solver.cpp
-  src/two_level.cpp
-  src/probes.cpp
-  src/output.cpp
-  src/overrides.cpp
-  src/resume.cpp
-  src/run.cpp
-  src/run_guards.cpp
-  src/folder_lock.cpp
-  src/study.cpp
-  src/study_run.cpp
-  src/study_slurm.cpp
+  src/mps/kernel.cpp
+  src/mps/neighbors.cpp
+  src/mps/ppe.cpp
+  src/mps/solver.cpp
+  src/mps/two_level.cpp
+  src/case/case_checks.cpp
+  src/case/case_loader.cpp
+  src/case/case_writer.cpp
+  src/case/geometry.cpp
+  src/case/green_water.cpp
+  src/case/overrides.cpp
+  src/case/toml_reader.cpp
+  src/run/bench.cpp
+  src/run/checkpoint.cpp
+  src/run/diagnose.cpp
+  src/run/estimate.cpp
+  src/run/folder_lock.cpp
+  src/run/output.cpp
+  src/run/probes.cpp
+  src/run/resume.cpp
+  src/run/run.cpp
+  src/run/run_guards.cpp
+  src/study/study.cpp
+  src/study/study_run.cpp
+  src/study/study_slurm.cpp
 )
 target_include_directories(greenmps_core PUBLIC src ${CMAKE_BINARY_DIR}/generated)
 add_dependencies(greenmps_core greenmps_version)

@@ -11,19 +11,20 @@
 #include <string>
 #include <vector>
 
-#include "bench.hpp"
-#include "case_loader.hpp"
-#include "checkpoint.hpp"
-#include "estimate.hpp"
-#include "geometry.hpp"
-#include "kernel.hpp"
-#include "output.hpp"
-#include "parallel.hpp"
-#include "probes.hpp"
-#include "resume.hpp"
-#include "run.hpp"
-#include "study.hpp"
-#include "toml_reader.hpp"
+#include "case/case_loader.hpp"
+#include "case/case_writer.hpp"
+#include "case/geometry.hpp"
+#include "case/toml_reader.hpp"
+#include "mps/kernel.hpp"
+#include "mps/parallel.hpp"
+#include "run/bench.hpp"
+#include "run/checkpoint.hpp"
+#include "run/estimate.hpp"
+#include "run/output.hpp"
+#include "run/probes.hpp"
+#include "run/resume.hpp"
+#include "run/run.hpp"
+#include "study/study.hpp"
 #include "version.hpp"
 
 namespace {

@@ -21,8 +21,8 @@ flags=(-std=c++20 -O1 -g -DNDEBUG -fno-omit-frame-pointer
        -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize=unreachable
        -fno-sanitize-recover=undefined
        -DTOML_HEADER_ONLY=1 -DTOML_SHARED_LIB=0 -Isrc)
-sources=(src/case_checks.cpp src/case_loader.cpp src/toml_reader.cpp src/overrides.cpp
-         src/case_writer.cpp src/green_water.cpp tests/fuzz/fuzz_case_loader.cpp)
+sources=(src/case/case_checks.cpp src/case/case_loader.cpp src/case/toml_reader.cpp src/case/overrides.cpp
+         src/case/case_writer.cpp src/case/green_water.cpp tests/fuzz/fuzz_case_loader.cpp)
 objects=()
 pids=()
 for s in "${sources[@]}"; do

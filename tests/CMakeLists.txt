@@ -37,6 +37,14 @@ add_test(NAME plot_geometry
                  $<TARGET_FILE:greenmps> ${CMAKE_CURRENT_BINARY_DIR}/plot_geometry_run)
 set_tests_properties(plot_geometry PROPERTIES LABELS unit TIMEOUT 120)
 
+# The layers depend one way (scripts/check-layers.py, ARCHITECTURE.md): the tree as it is, and
+# the check itself on trees with each kind of violation.
+add_test(NAME layers
+         COMMAND ${SYSTEM_PYTHON} -B ${CMAKE_SOURCE_DIR}/scripts/check-layers.py ${CMAKE_SOURCE_DIR})
+add_test(NAME check_layers_refuses
+         COMMAND ${SYSTEM_PYTHON} -B ${CMAKE_CURRENT_SOURCE_DIR}/python/test_check_layers.py)
+set_tests_properties(layers check_layers_refuses PROPERTIES LABELS unit)
+
 # --- Validation: shipped cases run for real and are compared with references -------------
 set(VAL ${CMAKE_CURRENT_BINARY_DIR}/validation)
 set(VAL_SCRIPTS ${CMAKE_CURRENT_SOURCE_DIR}/validation)

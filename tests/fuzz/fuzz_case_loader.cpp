@@ -12,7 +12,8 @@
 #include <string_view>
 #include <vector>
 
-#include "case_loader.hpp"
+#include "case/case_loader.hpp"
+#include "case/case_writer.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);

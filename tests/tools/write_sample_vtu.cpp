@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <string>
 
-#include "output.hpp"
+#include "run/output.hpp"
 
 int main(int argc, char** argv) {
   if (argc != 3 && argc != 4) {

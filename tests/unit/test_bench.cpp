@@ -4,7 +4,7 @@
 
 #include <vector>
 
-#include "bench.hpp"
+#include "run/bench.hpp"
 
 using namespace greenmps;
 

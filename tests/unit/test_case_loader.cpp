@@ -8,8 +8,9 @@
 
 #include <gtest/gtest.h>
 
-#include "case_loader.hpp"
-#include "toml_reader.hpp"
+#include "case/case_loader.hpp"
+#include "case/case_writer.hpp"
+#include "case/toml_reader.hpp"
 
 namespace greenmps {
 namespace {
@@ -217,22 +218,22 @@ TEST(CaseLoader, RichCaseLoadsEveryValue) {
   EXPECT_EQ(c.physics.gravity, (Point2{0.5, -9.80665}));
   EXPECT_EQ(c.method.re_small, 2.4);
   EXPECT_EQ(c.method.re_large, 3.1);
-  EXPECT_EQ(c.method.pressure_gradient, "difference");
-  EXPECT_EQ(c.method.source_pnd, "predicted");
-  EXPECT_EQ(c.method.source_velocity, "start");
+  EXPECT_EQ(c.method.pressure_gradient, PressureGradient::difference);
+  EXPECT_EQ(c.method.source_pnd, SourcePnd::predicted);
+  EXPECT_EQ(c.method.source_velocity, SourceVelocity::start);
   EXPECT_EQ(c.method.compressibility, 0.0);
   EXPECT_EQ(c.method.disturbance_speed, 2.5);
   EXPECT_EQ(c.method.surface_beta, 0.97);
   EXPECT_EQ(c.method.surface_delta, 0.25);
-  EXPECT_EQ(c.method.dummy_in_gradient, "zero");
-  EXPECT_EQ(c.method.shifting, "velocity");
+  EXPECT_EQ(c.method.dummy_in_gradient, DummyInGradient::zero);
+  EXPECT_EQ(c.method.shifting, Shifting::velocity);
   EXPECT_EQ(c.method.shifting_coefficient, 1.5);
-  EXPECT_EQ(c.method.collision, "none");
+  EXPECT_EQ(c.method.collision, Collision::none);
   EXPECT_EQ(c.method.collision_distance, 0.45);
   EXPECT_EQ(c.method.collision_restitution, 0.0);
   EXPECT_EQ(c.method.ppe_tolerance, 1e-9);
   EXPECT_EQ(c.method.ppe_max_iterations, 500);
-  EXPECT_EQ(c.method.ppe_preconditioner, "none");
+  EXPECT_EQ(c.method.ppe_preconditioner, PpePreconditioner::none);
   EXPECT_EQ(c.method.neighbor_skin, 0.0);
   EXPECT_TRUE(c.domain.has_bounds);
   EXPECT_EQ(c.domain.min, (Point2{-0.1, -0.1}));
@@ -302,17 +303,17 @@ TEST(CaseLoader, MinimalCaseFillsDefaults) {
   EXPECT_EQ(c.physics.density, 1001.0);
   EXPECT_EQ(c.physics.kinematic_viscosity, 1e-6);
   EXPECT_EQ(c.physics.gravity, (Point2{0.0, -9.81}));
-  const MethodConfig def;
+  const Method def;
   EXPECT_EQ(c.method.re_small, def.re_small);
   EXPECT_EQ(c.method.re_large, def.re_large);
-  EXPECT_EQ(c.method.pressure_gradient, "sum");
-  EXPECT_EQ(c.method.source_pnd, "start");
-  EXPECT_EQ(c.method.source_velocity, "predicted");
+  EXPECT_EQ(c.method.pressure_gradient, PressureGradient::sum);
+  EXPECT_EQ(c.method.source_pnd, SourcePnd::start);
+  EXPECT_EQ(c.method.source_velocity, SourceVelocity::predicted);
   EXPECT_EQ(c.method.compressibility, 1e-8);
-  EXPECT_EQ(c.method.collision, "koshizuka");
+  EXPECT_EQ(c.method.collision, Collision::koshizuka);
   EXPECT_EQ(c.method.ppe_tolerance, 1e-8);
   EXPECT_EQ(c.method.ppe_max_iterations, 2000);
-  EXPECT_EQ(c.method.ppe_preconditioner, "two-level");
+  EXPECT_EQ(c.method.ppe_preconditioner, PpePreconditioner::two_level);
   EXPECT_EQ(c.method.neighbor_skin, 0.3);
   EXPECT_FALSE(c.domain.has_bounds);
   EXPECT_EQ(c.domain.max_outside_fraction, 0.01);
@@ -665,7 +666,7 @@ TEST(CaseLoader, OverridesAreAppliedBeforeValidation) {
        "physics.gravity=[0,-1]", "probe.2.radius=2.5", "fluid.1.velocity = [1, 0]",
        "case.description=bare words", "output.vtk=true", "fluid.0.box.max.1=0.25"});
   EXPECT_EQ(c.time.end, 0.5);
-  EXPECT_EQ(c.method.pressure_gradient, "sum");
+  EXPECT_EQ(c.method.pressure_gradient, PressureGradient::sum);
   EXPECT_EQ(c.particles.spacing, 2e-3);
   EXPECT_EQ(c.physics.gravity, (Point2{0.0, -1.0}));
   EXPECT_EQ(c.probes[2].radius, 2.5);
@@ -675,7 +676,7 @@ TEST(CaseLoader, OverridesAreAppliedBeforeValidation) {
   EXPECT_EQ(c.fluids[0].shape.max, (Point2{0.3, 0.25}));
   // A table that the file lacks is created.
   const CaseConfig m = loadCaseFromString(kMinimal, "m.toml", {"method.collision=koshizuka"});
-  EXPECT_EQ(m.method.collision, "koshizuka");
+  EXPECT_EQ(m.method.collision, Collision::koshizuka);
 }
 
 /// The error that loading kRich with `overrides` gives (at line 0, an override's), or
@@ -780,8 +781,8 @@ void expectEqualCases(const CaseConfig& a, const CaseConfig& b) {
   EXPECT_EQ(a.settle.time, b.settle.time);
   EXPECT_EQ(a.settle.damping_time, b.settle.damping_time);
   EXPECT_EQ(a.settle.free_time, b.settle.free_time);
-  const MethodConfig& m = a.method;
-  const MethodConfig& n = b.method;
+  const Method& m = a.method;
+  const Method& n = b.method;
   EXPECT_EQ(m.re_small, n.re_small);
   EXPECT_EQ(m.re_large, n.re_large);
   EXPECT_EQ(m.pressure_gradient, n.pressure_gradient);
@@ -997,10 +998,10 @@ TEST(CaseLoader, SettleIsWrittenOnlyWhenOnAndCountsWholeSteps) {
   EXPECT_EQ(loadCaseFromString(kMinimal, "min.toml", {"settle.free_time=5"}).settleSteps(), 0);
 }
 
-// check's method line: the keys that differ from MethodConfig{}, as the case as run writes them,
+// check's method line: the keys that differ from Method{}, as the case as run writes them,
 // in its order; none for the defaults.
 TEST(CaseLoader, MethodChangesListTheKeysOffTheirDefaults) {
-  EXPECT_TRUE(methodChanges(MethodConfig{}).empty());
+  EXPECT_TRUE(methodChanges(Method{}).empty());
   EXPECT_TRUE(methodChanges(loadCaseFromString(kMinimal, "min.toml").method).empty());
   const CaseConfig c = loadCaseFromString(
       kMinimal, "min.toml", {"method.pressure_gradient=min", "method.surface_band=0.015"});
@@ -1022,7 +1023,7 @@ TEST(CaseLoader, SurfaceBandIsWrittenOnlyWhenOn) {
 
 TEST(CaseLoader, PpeLaplacianIsWrittenOnlyWhenNotTheStandard) {
   const CaseConfig off = loadCaseFromString(kMinimal, "min.toml");
-  EXPECT_EQ(off.method.ppe_laplacian, "standard");
+  EXPECT_EQ(off.method.ppe_laplacian, PpeLaplacian::standard);
   EXPECT_EQ(caseToToml(off).find("ppe_laplacian"), std::string::npos);
   const CaseConfig on =
       loadCaseFromString(kMinimal, "min.toml", {"method.ppe_laplacian=\"higher-order\""});

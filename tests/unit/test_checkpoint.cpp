@@ -12,11 +12,11 @@
 
 #include <gtest/gtest.h>
 
-#include "case_loader.hpp"
-#include "checkpoint.hpp"
-#include "estimate.hpp"
-#include "geometry.hpp"
-#include "run.hpp"
+#include "case/case_loader.hpp"
+#include "case/geometry.hpp"
+#include "run/checkpoint.hpp"
+#include "run/estimate.hpp"
+#include "run/run.hpp"
 #include "test_helpers.hpp"
 
 namespace greenmps {

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "diagnose.hpp"
+#include "run/diagnose.hpp"
 
 namespace greenmps {
 namespace {

@@ -5,10 +5,10 @@
 #include <algorithm>
 #include <cmath>
 
-#include "case_loader.hpp"
-#include "geometry.hpp"
-#include "neighbors.hpp"
-#include "probes.hpp"
+#include "case/case_loader.hpp"
+#include "case/geometry.hpp"
+#include "mps/neighbors.hpp"
+#include "run/probes.hpp"
 #include "test_helpers.hpp"
 
 using namespace greenmps;

@@ -10,9 +10,10 @@
 #include <numbers>
 #include <string>
 
-#include "case_loader.hpp"
-#include "geometry.hpp"
-#include "neighbors.hpp"
+#include "case/case_loader.hpp"
+#include "case/case_writer.hpp"
+#include "case/geometry.hpp"
+#include "mps/neighbors.hpp"
 
 namespace greenmps {
 namespace {

@@ -3,8 +3,8 @@
 
 #include <random>
 
-#include "case_config.hpp"
-#include "particles.hpp"
+#include "case/case_config.hpp"
+#include "mps/particles.hpp"
 
 namespace greenmps::test {
 

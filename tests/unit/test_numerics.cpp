@@ -10,11 +10,11 @@
 #include <random>
 #include <set>
 
-#include "geometry.hpp"
-#include "kernel.hpp"
-#include "neighbors.hpp"
-#include "operators.hpp"
-#include "parallel.hpp"
+#include "case/geometry.hpp"
+#include "mps/kernel.hpp"
+#include "mps/neighbors.hpp"
+#include "mps/operators.hpp"
+#include "mps/parallel.hpp"
 #include "test_helpers.hpp"
 
 using namespace greenmps;

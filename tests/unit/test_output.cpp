@@ -15,7 +15,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "output.hpp"
+#include "run/output.hpp"
 
 namespace greenmps {
 namespace {

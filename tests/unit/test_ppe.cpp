@@ -11,10 +11,10 @@
 #include <random>
 #include <utility>
 
-#include "geometry.hpp"
-#include "operators.hpp"
-#include "ppe.hpp"
-#include "solver.hpp"
+#include "case/geometry.hpp"
+#include "mps/operators.hpp"
+#include "mps/ppe.hpp"
+#include "mps/solver.hpp"
 #include "test_helpers.hpp"
 
 using namespace greenmps;
@@ -23,7 +23,7 @@ namespace {
 struct PpeFixture {
   CaseConfig config = test::tankCase(0.1, 0.04, 0.06, 0.005);
   Particles<2> p = buildParticles(config);
-  MpsSolver<2> solver{config};
+  MpsSolver<2> solver{solverSetup<2>(config)};
   PpeFixture() {
     solver.initialize(p);
     solver.step(p, 1e-4);
@@ -96,7 +96,7 @@ TEST(Ppe, ConjugateGradientMatchesDirectSolve) {
   std::vector<double> b(a.rows), x(a.rows, 0.0);
   for (auto& v : b) v = n(rng);
   CgWorkspace w;
-  const CgResult r = solveCg(a, b, x, 1e-12, 5000, "jacobi", w);
+  const CgResult r = solveCg(a, b, x, 1e-12, 5000, PpePreconditioner::jacobi, w);
   EXPECT_TRUE(r.converged);
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(f.eigenMatrix());
   const Eigen::VectorXd ref = ldlt.solve(Eigen::Map<Eigen::VectorXd>(b.data(), b.size()));
@@ -110,8 +110,8 @@ TEST(Ppe, WarmStartFromSolutionNeedsNoIteration) {
   const CsrMatrix& a = f.solver.lastMatrix();
   std::vector<double> b(a.rows, 1.0), x(a.rows, 0.0);
   CgWorkspace w;
-  solveCg(a, b, x, 1e-10, 5000, "jacobi", w);
-  const CgResult again = solveCg(a, b, x, 1e-10, 5000, "jacobi", w);
+  solveCg(a, b, x, 1e-10, 5000, PpePreconditioner::jacobi, w);
+  const CgResult again = solveCg(a, b, x, 1e-10, 5000, PpePreconditioner::jacobi, w);
   EXPECT_EQ(again.iterations, 0);
 }
 
@@ -192,9 +192,9 @@ TEST(Ppe, TwoLevelPreconditionerGivesTheSameSolutionInFewerIterations) {
   // The coarse correction must not change the solution (same system, same tolerance), only
   // the iteration count: Jacobi needs ~√κ iterations for the smooth error modes.
   CaseConfig config = test::tankCase(0.3, 0.12, 0.15, 0.005);
-  config.method.ppe_preconditioner = "two-level";
+  config.method.ppe_preconditioner = PpePreconditioner::two_level;
   Particles<2> p = buildParticles(config);
-  MpsSolver<2> solver{config};
+  MpsSolver<2> solver{solverSetup<2>(config)};
   solver.initialize(p);
   solver.step(p, 1e-4);
   const CsrMatrix& a = solver.lastMatrix();
@@ -215,8 +215,8 @@ TEST(Ppe, TwoLevelPreconditionerGivesTheSameSolutionInFewerIterations) {
 
   CgWorkspace w;
   std::vector<double> x_jacobi(a.rows, 0.0), x_two(a.rows, 0.0);
-  const CgResult rj = solveCg(a, b, x_jacobi, 1e-10, 5000, "jacobi", w);
-  const CgResult rt = solveCg(a, b, x_two, 1e-10, 5000, "two-level", w, &coarse);
+  const CgResult rj = solveCg(a, b, x_jacobi, 1e-10, 5000, PpePreconditioner::jacobi, w);
+  const CgResult rt = solveCg(a, b, x_two, 1e-10, 5000, PpePreconditioner::two_level, w, &coarse);
   ASSERT_TRUE(rj.converged);
   ASSERT_TRUE(rt.converged);
   EXPECT_LT(rt.iterations, rj.iterations / 2);
@@ -263,9 +263,9 @@ TEST(Ppe, TwoLevelPreconditionerGivesTheSameSolutionInFewerIterations) {
 TEST(Ppe, AKeptCoarseOperatorStillConvergesToTheSameSolution) {
   CaseConfig config = test::tankCase(0.3, 0.12, 0.15, 0.005);
   config.fluids[0].shape.max = {0.15, 0.12};  // a dam break: the rows change from step to step
-  config.method.ppe_preconditioner = "two-level";
+  config.method.ppe_preconditioner = PpePreconditioner::two_level;
   Particles<2> p = buildParticles(config);
-  MpsSolver<2> solver{config};
+  MpsSolver<2> solver{solverSetup<2>(config)};
   solver.initialize(p);
   const double dt = 5e-4;
   for (int s = 0; s < 20; ++s) solver.step(p, dt);  // the column is collapsing
@@ -307,9 +307,9 @@ TEST(Ppe, AKeptCoarseOperatorStillConvergesToTheSameSolution) {
     for (auto& v : b) v = n(rng);
     std::vector<double> x_jacobi(a.rows, 0.0), x_kept(a.rows, 0.0), x_fresh(a.rows, 0.0);
     Result r;
-    r.jacobi = solveCg(a, b, x_jacobi, 1e-10, 5000, "jacobi", w);
-    r.kept = solveCg(a, b, x_kept, 1e-10, 5000, "two-level", w, &kept);
-    r.fresh = solveCg(a, b, x_fresh, 1e-10, 5000, "two-level", w, &fresh);
+    r.jacobi = solveCg(a, b, x_jacobi, 1e-10, 5000, PpePreconditioner::jacobi, w);
+    r.kept = solveCg(a, b, x_kept, 1e-10, 5000, PpePreconditioner::two_level, w, &kept);
+    r.fresh = solveCg(a, b, x_fresh, 1e-10, 5000, PpePreconditioner::two_level, w, &fresh);
     double diff = 0.0, norm = 0.0;
     for (std::size_t i = 0; i < a.rows; ++i) {
       diff += (x_kept[i] - x_jacobi[i]) * (x_kept[i] - x_jacobi[i]);
@@ -361,8 +361,8 @@ TEST(Ppe, AKeptCoarseOperatorStillConvergesToTheSameSolution) {
   EXPECT_GT(outside, 0u);
 }
 
-// method.wall_surface = "pnd": the wall particle of a side wall at the water line has a pnd
-// deficit (the fluid above it is missing) but a small centroid deviation (the wall goes on
+// method.wall_surface = WallSurface::pnd: the wall particle of a side wall at the water line has a
+// pnd deficit (the fluid above it is missing) but a small centroid deviation (the wall goes on
 // above it), so the fluid's NPCD test keeps it solved; the pnd test alone marks it surface.
 TEST(FreeSurface, WaterLineWallParticleIsSurfaceOnlyWithThePndTest) {
   const double l0 = 0.005;
@@ -406,16 +406,16 @@ TEST(FreeSurface, WaterLineWallParticleIsSurfaceOnlyWithThePndTest) {
   }
 }
 
-// method.negative_pressure = "clip": the same step gives max(P, 0) of the unclipped solve
-// (both start from rest, so both solve the same system), and the unclipped one does have
+// method.negative_pressure = NegativePressure::clip: the same step gives max(P, 0) of the unclipped
+// solve (both start from rest, so both solve the same system), and the unclipped one does have
 // negative pressures, so the check can fail.
 TEST(Solver, ClippedPressuresAreTheSolvedOnesAboveZero) {
   CaseConfig config = test::tankCase(0.1, 0.04, 0.06, 0.005);
   Particles<2> kept = buildParticles(config);
   Particles<2> clipped = kept;
-  MpsSolver<2> keep_solver{config};
-  config.method.negative_pressure = "clip";
-  MpsSolver<2> clip_solver{config};
+  MpsSolver<2> keep_solver{solverSetup<2>(config)};
+  config.method.negative_pressure = NegativePressure::clip;
+  MpsSolver<2> clip_solver{solverSetup<2>(config)};
   keep_solver.initialize(kept);
   clip_solver.initialize(clipped);
   keep_solver.step(kept, 1e-4);
@@ -429,7 +429,7 @@ TEST(Solver, ClippedPressuresAreTheSolvedOnesAboveZero) {
   EXPECT_GT(negative, 0u);
 }
 
-// method.shifting = "fixed": shifting is the last thing a step does, so a step with it and
+// method.shifting = Shifting::fixed: shifting is the last thing a step does, so a step with it and
 // one without differ by the shifts alone, and those are −A l0² ⟨∇C⟩ at the unshifted
 // positions (none within r_e,small of a free-surface particle; the 0.2 l0 cap is not reached
 // here). Still water with one interior particle moved by 0.1 l0: it is shifted back towards
@@ -446,10 +446,10 @@ TEST(Solver, FixedShiftingMovesParticlesDownTheConcentrationGradient) {
   plain.position[moved][0] += 0.1 * 0.005;
   const std::int32_t moved_id = plain.id[moved];
   Particles<2> shifted = plain;
-  MpsSolver<2> plain_solver{config};
-  config.method.shifting = "fixed";
+  MpsSolver<2> plain_solver{solverSetup<2>(config)};
+  config.method.shifting = Shifting::fixed;
   config.method.shifting_coefficient = 0.05;
-  MpsSolver<2> shift_solver{config};
+  MpsSolver<2> shift_solver{solverSetup<2>(config)};
   plain_solver.initialize(plain);
   shift_solver.initialize(shifted);
   plain_solver.step(plain, 1e-4);
@@ -495,7 +495,7 @@ namespace {
 /// A small dam break (water 0.1 m x 0.1 m in the corner of a 0.2 m tank, l0 = 5 mm): enough
 /// motion in 200 steps of 0.5 ms for the lists to be rebuilt, and the particles resorted,
 /// several times.
-CaseConfig smallDamBreak(const std::string& order) {
+CaseConfig smallDamBreak(ParticleOrder order) {
   CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.005);
   c.fluids[0].shape.max = {0.1, 0.1};
   c.method.particle_order = order;
@@ -505,8 +505,8 @@ constexpr double kDamBreakDt = 5e-4;
 // The small dam break with the two-level preconditioner keeping its coarse operator `reuse`
 // steps.
 CaseConfig twoLevelDamBreak(int reuse) {
-  CaseConfig c = smallDamBreak("cell");
-  c.method.ppe_preconditioner = "two-level";
+  CaseConfig c = smallDamBreak(ParticleOrder::cell);
+  c.method.ppe_preconditioner = PpePreconditioner::two_level;
   c.method.ppe_coarse_reuse = reuse;
   return c;
 }
@@ -514,7 +514,10 @@ CaseConfig twoLevelDamBreak(int reuse) {
 /// choice against its alternative below.
 struct SideBySide {
   SideBySide(const CaseConfig& first, const CaseConfig& second)
-      : a(buildParticles(first)), b(buildParticles(second)), solver_a{first}, solver_b{second} {
+      : a(buildParticles(first)),
+        b(buildParticles(second)),
+        solver_a{solverSetup<2>(first)},
+        solver_b{solverSetup<2>(second)} {
     solver_a.initialize(a);
     solver_b.initialize(b);
   }
@@ -534,7 +537,7 @@ struct SideBySide {
 // 1e-9 m in position, which moves by Δt² ∇P/ρ with that pressure difference) is the bound.
 // Dummy pressures are compared too: the mirror table must follow the permutation.
 TEST(Solver, CellOrderChangesOnlyTheRounding) {
-  SideBySide run(smallDamBreak("cell"), smallDamBreak("input"));
+  SideBySide run(smallDamBreak(ParticleOrder::cell), smallDamBreak(ParticleOrder::input));
   for (int s = 0; s < 200; ++s) run.step(kDamBreakDt);
   const Particles<2>& sorted = run.a;
   const Particles<2>& kept = run.b;
@@ -570,8 +573,8 @@ TEST(Solver, CellOrderChangesOnlyTheRounding) {
 TEST(Solver, ExtrapolatedGuessSavesIterationsAndKeepsTheSolution) {
   CaseConfig plain_case = twoLevelDamBreak(4);
   CaseConfig trend_case = plain_case;
-  plain_case.method.ppe_initial_guess = "previous";
-  trend_case.method.ppe_initial_guess = "extrapolated";
+  plain_case.method.ppe_initial_guess = PpeInitialGuess::previous;
+  trend_case.method.ppe_initial_guess = PpeInitialGuess::extrapolated;
   SideBySide run(plain_case, trend_case);
   const Particles<2>& plain = run.a;
   const Particles<2>& trend = run.b;
@@ -614,7 +617,7 @@ TEST(Solver, ExtrapolatedGuessSavesIterationsAndKeepsTheSolution) {
 TEST(Solver, RestoreAtTheListOriginContinuesBitForBit) {
   const CaseConfig c = twoLevelDamBreak(10);
   Particles<2> a = buildParticles(c);
-  MpsSolver<2> through{c};
+  MpsSolver<2> through{solverSetup<2>(c)};
   through.initialize(a);
   for (int s = 0; s < 125; ++s) through.step(a, kDamBreakDt);
   Particles<2> b = a;
@@ -623,9 +626,9 @@ TEST(Solver, RestoreAtTheListOriginContinuesBitForBit) {
   const CoarseOperatorState coarse = through.coarseState();
   ASSERT_GT(coarse.age, 1);  // in the middle of a reuse: the next steps do not set up
   ASSERT_LT(coarse.age, c.method.ppe_coarse_reuse);
-  MpsSolver<2> resumed{c};
+  MpsSolver<2> resumed{solverSetup<2>(c)};
   resumed.restore(b, through.time(), origin, &coarse);
-  MpsSolver<2> without{c};
+  MpsSolver<2> without{solverSetup<2>(c)};
   without.restore(d, through.time(), origin);
   for (Particles<2>* q : {&b, &d}) {
     q->pnd = a.pnd;  // as the run loop does: the checkpoint's pnd and surface flags
@@ -656,7 +659,7 @@ TEST(Solver, RestoreAtTheListOriginContinuesBitForBit) {
 TEST(Solver, ASparseCoarseSetupLeavesNoStaleTable) {
   const CaseConfig c = twoLevelDamBreak(4);
   Particles<2> p = buildParticles(c);
-  MpsSolver<2> solver{c};
+  MpsSolver<2> solver{solverSetup<2>(c)};
   solver.initialize(p);
   for (int s = 0; s < 5; ++s) solver.step(p, kDamBreakDt);
   const CoarseOperatorState dense = solver.coarseState();
@@ -686,7 +689,7 @@ TEST(Solver, ASparseCoarseSetupLeavesNoStaleTable) {
   ASSERT_EQ(sparse.age, c.method.ppe_coarse_reuse);  // sparse: not to be reused
   EXPECT_TRUE(sparse.table.empty());
   EXPECT_EQ(coarseStateProblem(sparse, 2), "");
-  MpsSolver<2> resumed{c};
+  MpsSolver<2> resumed{solverSetup<2>(c)};
   Particles<2> r = q;
   EXPECT_NO_THROW(resumed.restore(r, solver.time(), solver.neighbours().origin(), &sparse));
 }
@@ -719,7 +722,7 @@ std::vector<std::int32_t> identityOrder(std::size_t n) {
 }
 }  // namespace
 
-// method.ppe_laplacian = "higher-order": the PPE row of an interior particle of a full
+// method.ppe_laplacian = PpeLaplacian::higher_order: the PPE row of an interior particle of a full
 // lattice, applied to φ = x² + 3y², is −∇²φ = −8 exactly (with no shift), as the standard
 // Laplacian's is by λ0: the pair weight K/r³ with K = 2d/Σ 1/r is normalised on the same
 // lattice, and odd moments vanish. The raw Khayyer–Gotoh weight 3 r_e/(pnd0 r³) gives 1.677
@@ -788,7 +791,7 @@ TEST(Ppe, BandPenaltyTakesAPressureFromItsUnknownToTheDirichletZero) {
     assemblePpeMatrix(f.p, f.nl, f.unknown_of, f.particle_of, coef, a);
     std::vector<double> b(a.rows, 1.0), x(a.rows, 0.0), pressure(f.p.size(), 0.0);
     CgWorkspace w;
-    EXPECT_TRUE(solveCg(a, b, x, 1e-12, 5000, "jacobi", w).converged);
+    EXPECT_TRUE(solveCg(a, b, x, 1e-12, 5000, PpePreconditioner::jacobi, w).converged);
     for (std::size_t row = 0; row < a.rows; ++row)
       pressure[static_cast<std::size_t>(f.particle_of[row])] = x[row];
     return pressure;
@@ -800,7 +803,7 @@ TEST(Ppe, BandPenaltyTakesAPressureFromItsUnknownToTheDirichletZero) {
   assemblePpeMatrix(f.p, f.nl, f.unknown_of, f.particle_of, f.coef, plain);
   std::vector<double> b(plain.rows, 1.0), x(plain.rows, 0.0);
   CgWorkspace w;
-  ASSERT_TRUE(solveCg(plain, b, x, 1e-12, 5000, "jacobi", w).converged);
+  ASSERT_TRUE(solveCg(plain, b, x, 1e-12, 5000, PpePreconditioner::jacobi, w).converged);
   ASSERT_NE(f.unknown_of[band_particle], static_cast<std::int32_t>(band_particle));
   const std::vector<double> open = solve(0.0, false);
   ASSERT_EQ(open[band_particle], x[static_cast<std::size_t>(f.unknown_of[band_particle])]);
@@ -836,7 +839,8 @@ TEST(Ppe, BandPenaltyTakesAPressureFromItsUnknownToTheDirichletZero) {
 TEST(Ppe, SolverGivesABandParticleAnEquationWithItsPenalty) {
   CaseConfig c = test::tankCase(0.1, 0.04, 0.06, 0.005);
   c.physics.gravity = {0.0, 0.0};
-  c.method.particle_order = "input";  // no reordering: particle indices stay as set here
+  c.method.particle_order =
+      ParticleOrder::input;  // no reordering: particle indices stay as set here
   const double l0 = c.particles.spacing, beta = c.method.surface_beta, band = 0.01;
   Particles<2> p = buildParticles(c);
   // The fluid particle at the top of the middle column, lowered into the row below until its
@@ -873,7 +877,7 @@ TEST(Ppe, SolverGivesABandParticleAnEquationWithItsPenalty) {
   auto stepWith = [&](double eps, Particles<2>& q) {
     CaseConfig cc = c;
     cc.method.surface_band = eps;
-    MpsSolver<2> solver{cc};
+    MpsSolver<2> solver{solverSetup<2>(cc)};
     solver.initialize(q);
     solver.step(q, c.time.step);
     return solver.lastMatrix();
@@ -967,10 +971,10 @@ TEST(Ppe, ColumnsTooFarForOffsetsAreStoredWide) {
 // those of the rows (fluidLatticeConstants), not the square lattice's.
 TEST(Solver, TakesTheConstantsOfTheFluidsPacking) {
   CaseConfig c = test::tankCase(0.5, 0.12, 0.2, 0.004);
-  const MpsSolver<2> square{c};
+  const MpsSolver<2> square{solverSetup<2>(c)};
   EXPECT_EQ(square.small().pnd0, latticeConstants<2>(2.1 * 0.004, 0.004).pnd0);
   c.particles.packing = "hexagonal";
-  const MpsSolver<2> rows{c};
+  const MpsSolver<2> rows{solverSetup<2>(c)};
   EXPECT_EQ(rows.small().pnd0, fluidLatticeConstants(c, 2.1 * 0.004).pnd0);
   EXPECT_EQ(rows.large().lambda0, fluidLatticeConstants(c, 4.0 * 0.004).lambda0);
   EXPECT_NEAR(rows.small().pnd0, 6.4014, 5e-5);  // not the square lattice's 6.5397

@@ -7,8 +7,9 @@
 #include <stdexcept>
 #include <string>
 
-#include "case_loader.hpp"
-#include "study.hpp"
+#include "case/case_loader.hpp"
+#include "case/case_writer.hpp"
+#include "study/study.hpp"
 
 namespace greenmps {
 namespace {

@@ -109,7 +109,7 @@ def row_spread(run_dir, rho_g_h):
     if len(y) == 0:
         return float("nan"), 0
     # Particles stay near their rows in still water: bin by y in rows of the case's spacing,
-    # or of the fitted hexagonal rows, h = H / round(H / (0.9306 l0)) (src/packing.hpp; the
+    # or of the fitted hexagonal rows, h = H / round(H / (0.9306 l0)) (src/case/packing.hpp; the
     # median gap of the rearranged y values is finer than a row and splits rows).
     with open(os.path.join(run_dir, "case.toml"), "rb") as f:
         case = tomllib.load(f)
