@@ -72,6 +72,7 @@ add_library(greenmps_core
   src/run/resume.cpp
   src/run/run.cpp
   src/run/run_guards.cpp
+  src/study/report.cpp
   src/study/study.cpp
   src/study/study_run.cpp
   src/study/study_slurm.cpp

@@ -296,6 +296,7 @@ struct CliValues {
   greenmps::StudyOptions study;
   bool no_report = false;
   std::vector<std::string> report_dirs;
+  std::vector<std::string> facts_dirs;
   std::string report_out;
 };
 
@@ -377,6 +378,14 @@ CLI::App* addReport(CLI::App& app, CliValues& v) {
   return report;
 }
 
+/// `greenmps facts`: what the report reads from the C++ (docs/study-format.md).
+CLI::App* addFacts(CLI::App& app, CliValues& v) {
+  CLI::App* facts =
+      app.add_subcommand("facts", "the site defaults and decks as built the report reads, as JSON");
+  facts->add_option("RUN_DIR", v.facts_dirs, "run folders whose deck as built to print");
+  return facts;
+}
+
 /// `greenmps study`: the study run, or with --emit-slurm its Slurm job array.
 int studyVerb(CliValues& v) {
   const greenmps::Study s = greenmps::loadStudy(v.study_path);
@@ -403,6 +412,7 @@ int cliMain(int argc, char** argv) {
   CLI::App* bench = addBench(app, v);
   CLI::App* study = addStudy(app, v);
   CLI::App* report = addReport(app, v);
+  CLI::App* facts = addFacts(app, v);
 
   // Without a command, the help; a mistyped one is named.
   if (argc == 1) {
@@ -426,6 +436,7 @@ int cliMain(int argc, char** argv) {
     if (bench->parsed()) return greenmps::runBench(v.bench);
     if (study->parsed()) return studyVerb(v);
     if (report->parsed()) return greenmps::runReport(v.report_dirs, v.report_out);
+    if (facts->parsed()) return greenmps::runFacts(v.facts_dirs);
   } catch (...) {
     return reportError();
   }

@@ -299,8 +299,15 @@ set_tests_properties(validate_green_water_still PROPERTIES FIXTURES_REQUIRED gre
 # --- Study and report (SPEC §7 study/report; docs/guide.md) -------------------------------
 # The report's arithmetic against hand-computed series.
 add_test(NAME report_metrics
-         COMMAND ${SYSTEM_PYTHON} -B ${CMAKE_CURRENT_SOURCE_DIR}/python/test_report.py)
+         COMMAND ${SYSTEM_PYTHON} -B ${CMAKE_CURRENT_SOURCE_DIR}/python/test_report.py
+                 $<TARGET_FILE:greenmps>)
 set_tests_properties(report_metrics PROPERTIES LABELS unit)
+# `greenmps report` on the committed records gives every committed report's tables byte for
+# byte (docs/study/README.md, "The reports"), its facts from `greenmps facts`.
+add_test(NAME report_records
+         COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/report_records.py $<TARGET_FILE:greenmps>
+                 ${VAL}/report-records)
+set_tests_properties(report_records PROPERTIES LABELS validation TIMEOUT 300)
 # A tiny two-member study: list, run (2 jobs), skip, changed refused, kill -9 + resume
 # byte-identical, Slurm scripts run as Slurm runs them, bad study files.
 # With the disk-full shim (not under the sanitizers), a member whose disk fills is resumed.

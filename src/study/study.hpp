@@ -78,8 +78,16 @@ std::vector<std::filesystem::path> emitSlurm(const Study& study, const std::file
                                              const std::string& executable, int threads,
                                              const std::vector<std::string>& only);
 
-/// `greenmps report`: tools/report.py over run or study folders; returns its exit code.
+/// `greenmps report`: the report (tools/report, Python) over run or study folders, given
+/// this binary for its facts; returns its exit code.
 int runReport(const std::vector<std::string>& dirs, const std::string& out);
+
+/// `greenmps facts [RUN_DIR...]`: prints one JSON object of what the report must not copy
+/// from the C++ (docs/study-format.md): the green-water site's defaults (GreenWaterConfig{},
+/// h0, resolution and the protection apart), the slats' default angles, and for each run
+/// folder its deck as built, from its case.toml's particles. Returns 0, or 2 with a
+/// FILE: message on stderr for a folder whose case cannot be read.
+int runFacts(const std::vector<std::string>& dirs);
 
 /// A member's run folder: <output>/<member name>.
 std::filesystem::path memberFolder(const Study& study, const StudyMember& member);

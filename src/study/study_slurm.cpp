@@ -1,5 +1,4 @@
-// The study on a cluster (a Slurm job array) and `greenmps report` (tools/report.py).
-#include <sys/wait.h>
+// The study on a cluster: a Slurm job array of members and a report job after it.
 
 #include <algorithm>
 #include <cmath>
@@ -111,30 +110,6 @@ std::vector<fs::path> emitSlurm(const Study& study, const fs::path& dir,
                     fs::perm_options::add);
   }
   return {array, report, submit};
-}
-
-int runReport(const std::vector<std::string>& dirs, const std::string& out) {
-  const char* env_python = std::getenv("GREENMPS_PYTHON");
-  const std::string python = env_python ? env_python : "/usr/bin/python3";
-  const fs::path script = fs::path(kSourceDir) / "tools" / "report.py";
-  std::error_code ec;
-  if (!fs::exists(script, ec)) {
-    std::fprintf(stderr, "greenmps: the report script %s is missing\n", script.string().c_str());
-    return 1;
-  }
-  std::string cmd = shellQuote(python) + " -B " + shellQuote(script.string());
-  for (const auto& d : dirs) cmd += " " + shellQuote(d);
-  if (!out.empty()) cmd += " --out " + shellQuote(out);
-  const int rc = std::system(cmd.c_str());
-  if (rc != 0) {
-    const bool no_python = WIFEXITED(rc) && WEXITSTATUS(rc) == 127;  // the shell's "not found"
-    std::fprintf(stderr, "greenmps: the report failed (%s): %s\n", cmd.c_str(),
-                 no_python ? "it needs Debian's python3 and python3-matplotlib "
-                             "(scripts/install-deps.sh)"
-                           : "its message is above");
-    return WIFEXITED(rc) && WEXITSTATUS(rc) != 0 ? WEXITSTATUS(rc) : 1;
-  }
-  return 0;
 }
 
 }  // namespace greenmps

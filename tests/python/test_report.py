@@ -1,20 +1,39 @@
 #!/usr/bin/python3
-"""The report's arithmetic (tools/report_metrics.py) against hand-computed series.
+"""The report (tools/report/) against hand-computed series and hand-made run folders.
 
 Each expected value below is worked out by hand from the series' definition, with the
 tolerance beside it: trapezoidal integrals of piecewise-linear series are exact (1e-12), and
 integrals of a step sampled every 1 ms carry at most half a sample of the step (stated).
+
+Usage: test_report.py [GREENMPS]. With the binary, the facts it prints (`greenmps facts`) are
+checked to be the ones the report reads; without it that test is skipped.
 """
 import json
 import os
-import re
+import stat
 import sys
 import tempfile
 import unittest
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
-import report_metrics as rm  # noqa: E402
-import report  # noqa: E402
+from report import ReportError  # noqa: E402
+from report import ensembles, findings, references, runs, sensitivity, tables  # noqa: E402
+from report import metrics as rm  # noqa: E402
+from report import facts  # noqa: E402
+from report.facts import Facts  # noqa: E402
+
+# The binary, when given: `greenmps facts` is then checked against what the report reads.
+GREENMPS = sys.argv.pop(1) if len(sys.argv) > 1 and not sys.argv[1].startswith("-") else None
+
+# Facts as `greenmps facts` prints them (the solver's SPEC §3 site and slat angles), as test
+# data: the report takes them from the binary, and these tests from here.
+FACTS = {"green_water_defaults": {"h1": 0.12, "tank_length": 1.0, "tank_height": 0.45,
+                                  "reservoir_length": 0.3, "structure_x": 0.8,
+                                  "deck_height": 0.15, "b0": 0.18, "a0_height": 0.15,
+                                  "a0_thickness": 0.02, "wp0_x": 0.7, "c0_height": 0.01},
+         "slat_angle": {"horizontal": 135.0, "vertical": 45.0}, "runs": {}}
+KNOWN = Facts(FACTS)
+SITE = KNOWN.site_defaults
 
 DT = 1e-3
 
@@ -141,15 +160,15 @@ class Verdicts(unittest.TestCase):
 
     def test_reproduced_direction_and_not(self):
         r = self.FakeRun()
-        self.assertEqual(report.verdict_reduction(90.0, 98.0, r)[0], "reproduced")
-        self.assertTrue(report.verdict_reduction(50.0, 98.0, r)[0].startswith("direction"))
-        self.assertTrue(report.verdict_reduction(-20.0, 30.0, r)[0].startswith("not reproduced"))
-        self.assertTrue(report.verdict_reduction(None, 30.0, None)[0].startswith("not comparable"))
+        self.assertEqual(findings.verdict_reduction(90.0, 98.0, r)[0], "reproduced")
+        self.assertTrue(findings.verdict_reduction(50.0, 98.0, r)[0].startswith("direction"))
+        self.assertTrue(findings.verdict_reduction(-20.0, 30.0, r)[0].startswith("not reproduced"))
+        self.assertTrue(findings.verdict_reduction(None, 30.0, None)[0].startswith("not comparable"))
         # Within 15 points of the paper's 9 % but a rise, not a reduction: not the finding.
-        verdict = report.verdict_reduction(-0.6, 9.0, r)[0]
+        verdict = findings.verdict_reduction(-0.6, 9.0, r)[0]
         self.assertTrue(verdict.startswith("not reproduced"), verdict)
         self.assertIn("the other way", verdict)
-        self.assertEqual(report.verdict_reduction(2.0, 9.0, r)[0], "reproduced")
+        self.assertEqual(findings.verdict_reduction(2.0, 9.0, r)[0], "reproduced")
 
     def test_deck_ratio_is_judged_on_the_smoothed_peaks(self):
         # Raw peaks 750 and 15 (ratio 50, outside 5–20); 50 ms peaks 232 and 13.75 (16.9,
@@ -159,13 +178,13 @@ class Verdicts(unittest.TestCase):
             r.deck_peak, r.deck_peak_smooth, r.resolution = raw, smooth, resolution
             r.under_resolved = resolution < 128
             return r
-        row = report.deck_ratio_finding(run(15.0, 13.75), run(750.0, 232.0))
+        row = findings.deck_ratio_finding(run(15.0, 13.75), run(750.0, 232.0))
         self.assertEqual(row[2], "16.9 (50 ms means; raw peaks 50.0)")
         self.assertEqual(row[3], "reproduced (under-resolved)")
-        row = report.deck_ratio_finding(run(15.0, 13.75, 256), run(750.0, 300.0, 256))
+        row = findings.deck_ratio_finding(run(15.0, 13.75, 256), run(750.0, 300.0, 256))
         self.assertTrue(row[3].startswith("not reproduced (outside 5–20)"), row[3])  # 21.8
-        self.assertIn("not run", report.deck_ratio_finding(None, run(750.0, 232.0))[3])
-        self.assertIn("no load", report.deck_ratio_finding(run(0.0, 0.0), run(750.0, 232.0))[3])
+        self.assertIn("not run", findings.deck_ratio_finding(None, run(750.0, 232.0))[3])
+        self.assertIn("no load", findings.deck_ratio_finding(run(0.0, 0.0), run(750.0, 232.0))[3])
 
     def test_the_summary_counts_every_verdict_and_folds_the_members_not_run(self):
         header = ["paper finding (SPEC §4)", "paper", "ours", "verdict"]
@@ -184,7 +203,7 @@ class Verdicts(unittest.TestCase):
                   ("the wall impulse", "C1 solid vertical 40 mm", True),
                   ("gratings against plates", "C1", True),
                   ("the C4/C1 deck-force ratio", "", True)]
-        text = report.findings_summary(header, rows, topics)
+        text = findings.findings_summary(header, rows, topics)
         # By hand: one of each verdict and four not comparable, of which one failed.
         self.assertIn("**1 reproduced, 1 direction only, 1 not reproduced, 4 not comparable** "
                       "(of 7 findings)", text)
@@ -196,29 +215,9 @@ class Verdicts(unittest.TestCase):
                       "vertical 40 mm); gratings against plates (C1); the C4/C1 deck-force "
                       "ratio.", text)
         # A study that ran every member prints its table whole and no sentence.
-        done = report.findings_summary(header, rows[:4], topics[:4])
+        done = findings.findings_summary(header, rows[:4], topics[:4])
         self.assertNotIn("for want of members", done)
         self.assertEqual(len([line for line in done.splitlines() if line.startswith("| ")]), 5)
-
-    def test_overrides_like_set(self):
-        doc = {"green_water": {"h0": 0.3, "resolution": 32}}
-        out = report.apply_overrides(doc, ["green_water.h0=0.171",
-                                           "green_water.protection.type='solid'",
-                                           "case.name=\"x\""])
-        self.assertEqual(out["green_water"]["h0"], 0.171)
-        self.assertEqual(out["green_water"]["protection"]["type"], "solid")
-        self.assertEqual(out["case"]["name"], "x")
-        self.assertEqual(doc["green_water"]["h0"], 0.3)  # the base is not modified
-        # Array elements by index or by name, as --set addresses them; an element the file does
-        # not hold (one [green_water] generates) is passed over, not an error.
-        doc = {"green_water": {"h0": 0.3},
-               "probe": [{"name": "a", "radius": 2.1}, {"name": "b", "radius": 2.1}]}
-        out = report.apply_overrides(doc, ["probe.0.radius=3", "probe.b.radius = 4",
-                                           "probe.pressure_c0.radius=5", "fluid.reservoir.x=1",
-                                           "green_water.h0=0.171"])
-        self.assertEqual([p["radius"] for p in out["probe"]], [3, 4])
-        self.assertNotIn("fluid", out)
-        self.assertEqual(out["green_water"]["h0"], 0.171)
 
 
 class Ensembles(unittest.TestCase):
@@ -252,7 +251,7 @@ class Ensembles(unittest.TestCase):
                 self.FakeRun("tight", 1, jitter=0.0, tolerance=1e-10, ip=720.0),
                 self.FakeRun("plain", 1, jitter=0.0, ip=100.0),
                 self.FakeRun("failed", 4, ip=0.0, complete=False)]
-        header, rows = report.ensembles(runs)
+        header, rows = ensembles.ensembles(runs)
         by = {(r[0], r[4]): r for r in rows}
         ip = by[("C4 no protection: s1, s2, s3", "I_p [N s/m2]")]
         self.assertEqual(ip[1], 3)
@@ -275,7 +274,7 @@ class Ensembles(unittest.TestCase):
         smooth = by[("C4 no protection: s1, s2, s3", "peak deck Fy, 50 ms mean [N/m]")]
         self.assertEqual((smooth[5], smooth[6]), ("233", "3.33"))
         self.assertFalse(any("failed" in r[0] for r in rows))
-        self.assertIsNone(report.ensembles([self.FakeRun("plain", 1, jitter=0.0)]))
+        self.assertIsNone(ensembles.ensembles([self.FakeRun("plain", 1, jitter=0.0)]))
 
     def test_a_width_is_no_difference(self):
         # output.width adds columns over a width and changes no number the report reads; a
@@ -284,12 +283,12 @@ class Ensembles(unittest.TestCase):
         old = [self.FakeRun("s1", 1, ip=690.0), self.FakeRun("s2", 2, ip=700.0)]
         new = self.FakeRun("s3", 3, ip=710.0)
         new.case["output"] = {"width": 0.3}
-        self.assertEqual(report.ensemble_key(new), report.ensemble_key(old[0]))
-        self.assertEqual(report.case_differences(old[0], new), "particles.jitter_seed = 3")
-        _, rows = report.ensembles(old + [new])
+        self.assertEqual(ensembles.ensemble_key(new), ensembles.ensemble_key(old[0]))
+        self.assertEqual(ensembles.case_differences(old[0], new), "particles.jitter_seed = 3")
+        _, rows = ensembles.ensembles(old + [new])
         self.assertIn("C4 no protection: s1, s2, s3", {r[0] for r in rows})
         new.case["method"]["ppe_tolerance"] = 1e-9   # a key that does change the numbers
-        self.assertNotEqual(report.ensemble_key(new), report.ensemble_key(old[0]))
+        self.assertNotEqual(ensembles.ensemble_key(new), ensembles.ensemble_key(old[0]))
 
     class FakeGreenRun:
         def __init__(self, name, seed, length=None, wall=10.0, vm=None, tolerance=1e-8,
@@ -322,7 +321,7 @@ class Ensembles(unittest.TestCase):
         # So does one on another deck: the default deck's runs are not its reference.
         low = [self.FakeGreenRun(f"d{k}", k, length=0.075, wall=1.0 + k,
                                  site="deck_height 0.12 m") for k in (1, 2)]
-        header, rows = report.ensemble_reductions(ref + prot + other + lone + low)
+        header, rows = ensembles.ensemble_reductions(ref + prot + other + lone + low)
         self.assertEqual(len(rows), 2)       # I_F and V_m of the 40 mm ensemble only
         wall = [r for r in rows if r[3].startswith("I_F")][0]
         # Means 12 (s = 2) and 6 (s = 1): R = 100 (12 − 6)/12 = 50 %. Standard error:
@@ -339,24 +338,24 @@ class Ensembles(unittest.TestCase):
         # No spread in either ensemble: R = 50 % exactly, standard error 0; the paper gives
         # no volume reduction for 40 mm.
         self.assertEqual((vm[4], vm[5], vm[7], vm[8], vm[9]), ("50", "0", None, "–", "–"))
-        self.assertIsNone(report.ensemble_reductions(ref + other))
+        self.assertIsNone(ensembles.ensemble_reductions(ref + other))
         # A reduction within two standard errors of zero says no direction: means 12 and
         # 11.5 (R = 4.2 %), standard error 100 hypot((1/√3)/12, 11.5 (2/√3)/144)
         # = 100 hypot(0.0481, 0.0922) = 10.4, printed to two digits.
         near = [self.FakeGreenRun(f"n{k}", k, length=0.075, wall=w)
                 for k, w in ((1, 10.5), (2, 11.5), (3, 12.5))]
-        _, rows = report.ensemble_reductions(ref + near)
+        _, rows = ensembles.ensemble_reductions(ref + near)
         self.assertEqual((rows[0][4], rows[0][5], rows[0][7]), ("4.17", "10", 62))
         self.assertTrue(rows[0][9].startswith("no change distinguishable"))
 
     def test_flat_keys(self):
         doc = {"a": {"b": 1, "c": [1, 2]}, "probe": [{"name": "p"}, {"name": "q"}]}
-        self.assertEqual(report.flat(doc), {"a.b": 1, "a.c": [1, 2], "probe.0.name": "p",
+        self.assertEqual(ensembles.flat(doc), {"a.b": 1, "a.c": [1, 2], "probe.0.name": "p",
                                             "probe.1.name": "q"})
 
 
 class ReferenceChoice(unittest.TestCase):
-    """Which unprotected run a member is compared with (report.References)."""
+    """Which unprotected run a member is compared with (references.References)."""
 
     class FakeRun:
         def __init__(self, event, protection, resolution, adapt=False, complete=True, site="",
@@ -377,7 +376,7 @@ class ReferenceChoice(unittest.TestCase):
         grating85, grating64 = self.FakeRun("C1", "grating", 85), self.FakeRun("C1", "grating", 64)
         runs = [none85, none32, grating85, grating64] + solids
         best = {k: r for k, r in enumerate(runs)}
-        refs = report.References(runs, best)
+        refs = references.References(runs, best)
         # Four solids at 32 against one grating at 85: the figures show the 32 reference.
         self.assertIs(refs.of_event("C1"), none32)
         self.assertIs(refs.of(grating85), none85)   # its own resolution
@@ -391,7 +390,7 @@ class ReferenceChoice(unittest.TestCase):
         incomplete = self.FakeRun("C4", "none", 128, complete=False)
         p32, p85 = self.FakeRun("C4", "solid", 32), self.FakeRun("C4", "grating", 85)
         runs = [adapt85, a32, a85, incomplete, p32, p85]
-        refs = report.References(runs, {k: r for k, r in enumerate(runs)})
+        refs = references.References(runs, {k: r for k, r in enumerate(runs)})
         self.assertIs(refs.of_event("C4"), a85)    # one member each: the finer
         self.assertIs(refs.of(p85), a85)           # not the adapted one
         self.assertIs(refs.of(p32), a32)
@@ -403,8 +402,8 @@ class ReferenceChoice(unittest.TestCase):
         c01, c02 = self.FakeRun("C4", "none", 64, adapt=True), self.FakeRun("C4", "none", 64)
         c01.case = {"time": {"courant_action": "adapt", "courant_max": 0.1}}
         c02.case = {"time": {"courant_action": "adapt", "courant_max": 0.2}}
-        self.assertEqual(sorted([c01, fixed, c02], key=report.step_rank), [fixed, c02, c01])
-        refs = report.References([c01, c02], {})
+        self.assertEqual(sorted([c01, fixed, c02], key=references.step_rank), [fixed, c02, c01])
+        refs = references.References([c01, c02], {})
         self.assertIs(refs.by_resolution[("C4", "", 64)], c02)
 
     def test_a_member_is_compared_with_the_reference_of_its_own_step(self):
@@ -415,17 +414,17 @@ class ReferenceChoice(unittest.TestCase):
         fixed050 = self.FakeRun("C4", "none", 64, dt=5e-5)
         # The paper's step first, whatever the order given and though the other is fixed;
         # at one step a fixed run before an adapted one.
-        self.assertEqual(sorted([fixed050, ref050, ref100], key=report.step_rank),
+        self.assertEqual(sorted([fixed050, ref050, ref100], key=references.step_rank),
                          [ref100, fixed050, ref050])
         # Halving and doubling the paper's step are as far from it.
         half = self.FakeRun("C4", "none", 64, dt=5e-5)
         double = self.FakeRun("C4", "none", 64, dt=2e-4)
-        self.assertEqual(report.step_rank(half), report.step_rank(double))
+        self.assertEqual(references.step_rank(half), references.step_rank(double))
         plate100 = self.FakeRun("C4", "solid", 64, adapt=True, dt=1e-4)
         plate050 = self.FakeRun("C4", "solid", 64, adapt=True, dt=5e-5)
         plate025 = self.FakeRun("C4", "solid", 64, adapt=True, dt=2.5e-5)
         runs = [ref050, fixed050, ref100, plate100, plate050, plate025]
-        refs = report.References(runs, {})
+        refs = references.References(runs, {})
         self.assertIs(refs.of_event("C4"), ref100)   # the figures: the paper's step
         self.assertIs(refs.of(plate100), ref100)
         self.assertIs(refs.of(plate050), ref050)     # adapted as it was, not the fixed one
@@ -437,7 +436,7 @@ class ReferenceChoice(unittest.TestCase):
         # The member a finding is judged on: the finest, then the paper's step.
         plate100.config = plate050.config = ("C4", "solid", "vertical", 0.04)
         plate100.variant = plate050.variant = ""
-        self.assertIs(report.primary_runs([plate050, plate100])[plate100.config], plate100)
+        self.assertIs(references.primary_runs([plate050, plate100])[plate100.config], plate100)
 
     def test_a_site_variant_is_compared_with_its_own_site(self):
         # A deck 30 mm lower changes the unprotected loads by tens of percent
@@ -449,25 +448,25 @@ class ReferenceChoice(unittest.TestCase):
         solid_low = self.FakeRun("C4", "solid", 32, site=deck)
         solid_other = self.FakeRun("C4", "solid", 32, site="deck_height 0.13 m")
         runs = [none_low, none, solid, solid_low, solid_other]
-        refs = report.References(runs, {0: solid})
+        refs = references.References(runs, {0: solid})
         self.assertIs(refs.of(solid), none)
         self.assertIs(refs.of(solid_low), none_low)
         self.assertIsNone(refs.of(solid_other))       # no unprotected run on its deck
         self.assertIs(refs.of_event("C4"), none)      # figures and the deck ratio: SPEC's site
-        self.assertIsNone(report.References([none_low], {}).of_event("C4"))
+        self.assertIsNone(references.References([none_low], {}).of_event("C4"))
         # On the low deck, a plate at 64 without an unprotected run at 64 is compared with
         # the low deck's run at the resolution most of its plates ran at (32), not the finer.
         none_low16 = self.FakeRun("C4", "none", 16, site=deck)
         none_low85 = self.FakeRun("C4", "none", 85, site=deck)
         low = [self.FakeRun("C4", "solid", 32, site=deck) for _ in range(2)]
         solid_low64 = self.FakeRun("C4", "solid", 64, site=deck)
-        refs = report.References([none_low16, none_low, none_low85, solid_low64] + low, {})
+        refs = references.References([none_low16, none_low, none_low85, solid_low64] + low, {})
         self.assertIs(refs.of(solid_low64), none_low)
         self.assertIs(refs.of(low[0]), none_low)
 
 
 class TfSensitivity(unittest.TestCase):
-    """report.tf_sensitivity: the wall reduction with I_F taken up to other ends t_f."""
+    """sensitivity.tf_sensitivity: the wall reduction with I_F taken up to other ends t_f."""
 
     class FakeRun:
         def __init__(self, name, protection, force, variant=""):
@@ -495,8 +494,8 @@ class TfSensitivity(unittest.TestCase):
         # no finding is judged on it.
         variant = self.FakeRun("plate-other", "solid", lambda x: 10.0 if x >= 1.2 else 0.0,
                                variant="slats 45°")
-        refs = report.References([ref, plate, variant], {0: plate})
-        tables = report.tf_sensitivity([ref, plate, variant], refs)
+        refs = references.References([ref, plate, variant], {0: plate})
+        tables = sensitivity.tf_sensitivity([ref, plate, variant], refs)
         self.assertEqual([event for event, _, _ in tables], ["C4"])
         _, header, rows = tables[0]
         self.assertEqual(header[4:], ["t_f = 1 s [%]", "t_f = 1.3 s [%]", "t_f = 1.5 s [%]",
@@ -510,19 +509,19 @@ class TfSensitivity(unittest.TestCase):
     def test_no_impulse_yet_in_the_reference_gives_no_reduction(self):
         ref = self.FakeRun("ref", "none", lambda x: 10.0 if x >= 1.4 else 0.0)
         plate = self.FakeRun("plate", "solid", lambda x: 0.0)
-        _, _, rows = report.tf_sensitivity([ref, plate],
-                                           report.References([ref, plate], {0: plate}))[0]
+        _, _, rows = sensitivity.tf_sensitivity([ref, plate],
+                                           references.References([ref, plate], {0: plate}))[0]
         self.assertEqual(rows[0][4:8], [None, None, 100.0, 100.0])
 
 
 class ImpulseWindows(unittest.TestCase):
-    """report.impulse_windows: C4's wall impulse and R0's volume over windows of [0, t_f]."""
+    """sensitivity.impulse_windows: C4's wall impulse and R0's volume over windows of [0, t_f]."""
 
     class FakeRun(TfSensitivity.FakeRun):
         def __init__(self, name, protection, force):
             super().__init__(name, protection, force)
             self.case = {"physics": {"density": 1000.0, "gravity": [0.0, -10.0]}}
-            self.site_values = dict(report.SITE_DEFAULTS)   # b0 = 0.18 m
+            self.site_values = dict(SITE)   # b0 = 0.18 m
             self.v = [0.0018 for _ in self.t]                # a 10 mm layer over b0
 
         def column(self, probe, name):
@@ -537,8 +536,8 @@ class ImpulseWindows(unittest.TestCase):
         # half a point at most. Quasi-static: 0.5 * 1000 * 10 * 0.01^2 = 0.5 N/m for 0.7 s.
         ref = self.FakeRun("ref", "none", lambda x: 10.0 if x >= 0.5 else 0.0)
         plate = self.FakeRun("plate", "solid", lambda x: 10.0 if x >= 0.8 else 0.0)
-        refs = report.References([ref, plate], {0: plate})
-        tables = report.impulse_windows([ref, plate], refs)
+        refs = references.References([ref, plate], {0: plate})
+        tables = sensitivity.impulse_windows([ref, plate], refs)
         self.assertEqual([event for event, _, _ in tables], ["C4"])
         _, header, rows = tables[0]
         self.assertEqual(header[4:7], ["I_F on a0, 0–0.6 s [N s/m]",
@@ -557,7 +556,7 @@ class ImpulseWindows(unittest.TestCase):
 
 
 class ConvergenceTable(unittest.TestCase):
-    """report.convergence: one row per resolution, from the run nearest the paper's step."""
+    """tables.convergence: one row per resolution, from the run nearest the paper's step."""
 
     class FakeRun:
         def __init__(self, resolution, ip, courant_max=None, complete=True, variant=""):
@@ -573,7 +572,7 @@ class ConvergenceTable(unittest.TestCase):
         failed = self.FakeRun(64, 930.0, complete=False)
         c01, c02 = self.FakeRun(64, 714.0, 0.1), self.FakeRun(64, 720.0, 0.2)
         r32 = self.FakeRun(32, 692.0)
-        header, rows, by_res = report.convergence([failed, c01, r32, c02])
+        header, rows, by_res = tables.convergence([failed, c01, r32, c02])
         self.assertIs(by_res[64], c02)
         row64 = next(row for row in rows if row[0] == 64)
         self.assertEqual(row64[header.index("I_p ours [N s/m2]")], 720.0)
@@ -583,31 +582,31 @@ class ConvergenceTable(unittest.TestCase):
         # Of two equal runs, the one whose wall time is whole is shown.
         resumed, fresh = self.FakeRun(16, 611.0), self.FakeRun(16, 611.0)
         resumed.prov = dict(resumed.prov, command_line="greenmps run c.toml --resume")
-        self.assertIs(report.convergence([resumed, fresh, r32])[2][16], fresh)
+        self.assertIs(tables.convergence([resumed, fresh, r32])[2][16], fresh)
         # The failed fixed-step run (not complete) gives no row.
         self.assertNotIn(930.0, [row[header.index("I_p ours [N s/m2]")] for row in rows])
         # A run on another deck is no row of the paper's table, even as the only one there.
         low = self.FakeRun(16, 879.0, variant="deck_height 0.12 m")
-        self.assertNotIn(16, report.convergence([low, r32, c02])[2])
+        self.assertNotIn(16, tables.convergence([low, r32, c02])[2])
 
 
 class WallTime(unittest.TestCase):
-    """report.wall_time: a resumed run's wall time is the sum of its segments."""
+    """runs.wall_time: a resumed run's wall time is the sum of its segments."""
 
     def test_segments_sum_and_name_their_threads(self):
         prov = {"wall_seconds": 7.0, "threads": 1, "wall_seconds_total": 1807.0,
                 "segments": [{"threads": 2, "wall_seconds": 1800.0},
                              {"threads": 1, "wall_seconds": 7.0}]}
-        self.assertEqual(report.wall_time(prov), (1807.0, "1/2", "2 segments"))
+        self.assertEqual(runs.wall_time(prov), (1807.0, "1/2", "2 segments"))
         one = {"wall_seconds": 60.0, "threads": 2, "wall_seconds_total": 60.0,
                "segments": [{"threads": 2, "wall_seconds": 60.0}]}
-        self.assertEqual(report.wall_time(one), (60.0, "2", ""))
+        self.assertEqual(runs.wall_time(one), (60.0, "2", ""))
 
     def test_older_records_say_when_they_hold_the_last_segment_only(self):
         prov = {"wall_seconds": 6.9, "threads": 1, "command_line": "greenmps run c.toml --resume"}
-        self.assertEqual(report.wall_time(prov), (6.9, "1", "last segment only"))
+        self.assertEqual(runs.wall_time(prov), (6.9, "1", "last segment only"))
         fresh = {"wall_seconds": 210.0, "threads": 1, "command_line": "greenmps run c.toml"}
-        self.assertEqual(report.wall_time(fresh), (210.0, "1", ""))
+        self.assertEqual(runs.wall_time(fresh), (210.0, "1", ""))
 
 
 class Variants(unittest.TestCase):
@@ -624,7 +623,7 @@ class Variants(unittest.TestCase):
         with open(os.path.join(folder, "provenance.json"), "w") as f:
             json.dump({"status": "completed",
                        "green_water": {"h0": 0.171, "resolution": 85.0, "protection": prot}}, f)
-        return report.Run(folder)
+        return runs.Run(folder, KNOWN)
 
     def test_mirrored_slats_are_a_variant(self):
         with tempfile.TemporaryDirectory() as root:
@@ -638,13 +637,13 @@ class Variants(unittest.TestCase):
             # The same configuration (event, type, orientation, length) ...
             self.assertEqual(paper.config, mirrored.config)
             # ... but only the paper's geometry is the member a finding is judged on,
-            best = report.primary_runs([mirrored, paper, finer])
+            best = references.primary_runs([mirrored, paper, finer])
             self.assertIs(best[paper.config], paper)
             # and a variant alone leaves the configuration without one.
-            self.assertEqual(report.primary_runs([mirrored]), {})
+            self.assertEqual(references.primary_runs([mirrored]), {})
 
     def test_the_paper_sense_of_the_slats_depends_on_the_orientation(self):
-        # The defaults of src/case_config.hpp: 135 horizontal, 45 vertical. A provenance file
+        # The binary's defaults (FACTS): 135 horizontal, 45 vertical. A provenance file
         # without the key is of a build whose every grating had 45.
         with tempfile.TemporaryDirectory() as root:
             vertical = self.member(root, "v45", orientation="vertical", slat_angle=45.0)
@@ -653,10 +652,13 @@ class Variants(unittest.TestCase):
             self.assertEqual(vertical_mirrored.variant, "slats 135°")
             old = self.member(root, "old", slat_angle=45.0)
             self.assertEqual(old.variant, "slats 45°")
-        self.assertEqual(report.geometry_variant({"type": "grating", "orientation": "horizontal"}),
-                         "slats 45°")
-        self.assertEqual(report.geometry_variant({"type": "grating", "orientation": "vertical"}),
-                         "")
+        angles = KNOWN.slat_angle
+        horizontal = {"type": "grating", "orientation": "horizontal"}
+        self.assertEqual(runs.geometry_variant(horizontal, angles), "slats 45°")
+        self.assertEqual(runs.geometry_variant({"type": "grating", "orientation": "vertical"},
+                                               angles), "")
+        # The default is the binary's, not the report's: other facts, another variant.
+        self.assertEqual(runs.geometry_variant(horizontal, dict(angles, horizontal=45.0)), "")
 
     def test_a_horizontal_protection_above_the_deck_level_is_a_variant(self):
         # level = "above" (bottom face at deck level) against the default "below"; a
@@ -670,7 +672,7 @@ class Variants(unittest.TestCase):
             self.assertEqual(above.label, "solid horizontal 0.040 m, above the deck level")
             self.assertEqual(grating.variant, "above the deck level")
             self.assertEqual(above.config, below.config)
-            self.assertIs(report.primary_runs([below, above])[below.config], below)
+            self.assertIs(references.primary_runs([below, above])[below.config], below)
 
     def test_a_site_other_than_specs_is_a_variant(self):
         with tempfile.TemporaryDirectory() as root:
@@ -682,7 +684,7 @@ class Variants(unittest.TestCase):
                 gw.update(green_water)
                 with open(os.path.join(folder, "provenance.json"), "w") as f:
                     json.dump({"status": "completed", "green_water": gw}, f)
-                return report.Run(folder)
+                return runs.Run(folder, KNOWN)
             spec = run("spec", deck_height=0.15, c0_height=0.01)   # the defaults, spelled out
             low = run("low", deck_height=0.12)
             both = run("both", deck_height=0.12, c0_height=0.005)
@@ -690,41 +692,16 @@ class Variants(unittest.TestCase):
             self.assertEqual(low.site, "deck_height 0.12 m")
             self.assertEqual(low.label, "solid vertical 0.040 m, deck_height 0.12 m")
             self.assertEqual(both.site, "c0_height 0.005 m, deck_height 0.12 m")
-            best = report.primary_runs([low, spec, both])
+            best = references.primary_runs([low, spec, both])
             self.assertEqual(list(best.values()), [spec])   # a finding is judged on SPEC's site
-
-    @staticmethod
-    def solver_config():
-        """The text of src/case_config.hpp, where the solver's defaults are."""
-        header = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "src",
-                              "case_config.hpp")
-        with open(header) as f:
-            return f.read()
-
-    def test_the_site_defaults_are_the_solvers(self):
-        body = re.search(r"struct GreenWaterConfig \{(.*?)\};", self.solver_config(),
-                         re.S).group(1)
-        for key, value in report.SITE_DEFAULTS.items():
-            m = re.search(r"double " + key + r" = ([0-9.]+);", body)
-            self.assertIsNotNone(m, key)
-            self.assertEqual(value, float(m.group(1)), key)
-
-    def test_the_defaults_are_the_solvers(self):
-        text = self.solver_config()
-        for orientation, name in (("horizontal", "kSlatAngleHorizontal"),
-                                  ("vertical", "kSlatAngleVertical")):
-            m = re.search(name + r"\s*=\s*([0-9.]+)", text)
-            self.assertIsNotNone(m, name)
-            self.assertEqual(report.SLAT_ANGLE[orientation], float(m.group(1)))
-
 
 
 class SiteSensitivity(unittest.TestCase):
-    """report.site_sensitivity: runs that differ in one site key alone, as lines."""
+    """sensitivity.site_sensitivity: runs that differ in one site key alone, as lines."""
 
     class FakeRun:
         def __init__(self, name, deck=0.15, event="C4", resolution=32, dt=2e-4, jitter=0.0,
-                     geometry="", c0=0.01, ip=700.0, complete=True):
+                     geometry="", c0=0.01, ip=700.0, complete=True, built=None):
             self.name, self.event, self.resolution, self.dt = name, event, resolution, dt
             self.complete, self.jitter, self.geometry = complete, jitter, geometry
             self.l0 = 0.12 / resolution
@@ -732,28 +709,22 @@ class SiteSensitivity(unittest.TestCase):
             self.config = (event, "none", "", None)
             self.config_label = "no protection"
             self.case = {"time": {"step": dt}}
-            self.site_values = dict(report.SITE_DEFAULTS, deck_height=deck, c0_height=c0)
-            self.as_built = {}  # a provenance.json from before green_water.as_built
+            self.site_values = dict(SITE, deck_height=deck, c0_height=c0)
+            # As provenance.json (or, for a record from before it, `greenmps facts`) gives it.
+            self.as_built = {"deck_height": deck if built is None else built}
             self.Ip, self.IF_wall, self.deck_peak_smooth, self.Vm = ip, 40.0, 200.0, 0.01
 
-    def test_deck_as_built_is_the_nearest_multiple_of_l0(self):
-        # The same hand-worked cases as GreenWater.TheDeckIsBuiltOnTheNearestLatticeLine
-        # (tests/unit/test_green_water.cpp), which checks the builder itself.
-        for resolution, deck, built in ((16, 0.125, 0.1275), (16, 0.130, 0.1275),
-                                        (16, 0.150, 0.150), (32, 0.125, 0.12375),
-                                        (32, 0.130, 0.13125), (64, 0.125, 0.125625)):
-            self.assertAlmostEqual(report.deck_as_built(deck, 0.12 / resolution), built,
-                                   places=12, msg=(resolution, deck))
-
     def test_lines_of_one_key(self):
+        # At h1/l0 = 32 the deck of 0.13 m is built at 0.13125 m (the nearest lattice line).
         a, b, c = (self.FakeRun("a", 0.15, ip=700.0), self.FakeRun("b", 0.12, ip=960.0),
-                   self.FakeRun("c", 0.13, ip=850.0))
+                   self.FakeRun("c", 0.13, ip=850.0, built=0.13125))
         lonely = self.FakeRun("lonely", 0.12, resolution=16)      # one deck at 16: no line
         other_step = self.FakeRun("step", 0.14, dt=1e-4)          # another step: no line
         seeded = self.FakeRun("seeded", 0.14, jitter=1e-6)        # an ensemble member
         slats = self.FakeRun("slats", 0.14, geometry="slats 45°")  # a grating variant
         failed = self.FakeRun("failed", 0.14, complete=False)
-        result = report.site_sensitivity([a, b, c, lonely, other_step, seeded, slats, failed])
+        result = sensitivity.site_sensitivity([a, b, c, lonely, other_step, seeded, slats,
+                                               failed], SITE)
         self.assertEqual(len(result), 1)
         key, lines = result[0]
         self.assertEqual(key, "deck_height")
@@ -761,42 +732,41 @@ class SiteSensitivity(unittest.TestCase):
         label, by = lines[0]
         self.assertEqual(label, "C4 no protection, h1/l0 = 32")
         self.assertEqual(list(by.items()), [(0.12, b), (0.13, c), (0.15, a)])
-        header, rows = report.site_rows(key, lines)
+        header, rows = sensitivity.site_rows(key, lines)
         self.assertEqual(header[:3], ["line", "deck_height [m]", "as built [m]"])
         self.assertEqual([r[2] for r in rows], ["0.12", "0.13125", "0.15"])
         self.assertEqual([r[3] for r in rows], [960.0, 850.0, 700.0])
         self.assertEqual(rows[0][-2:], [916, "b"])      # the paper's Table 3 at h1/l0 = 32
-        b.l0 = None                                     # a record without its case.toml
-        self.assertEqual(report.site_rows(key, lines)[1][0][2], "–")
-        # A deck recorded as built is taken as recorded, not recomputed from the rule.
-        c.as_built = {"deck_height": 0.1305}
-        self.assertEqual(report.site_rows(key, lines)[1][1][2], "0.1305")
+        b.as_built = {}                   # a record without its case.toml: none to give
+        self.assertEqual(sensitivity.site_rows(key, lines)[1][0][2], "–")
 
     def test_a_second_key_splits_the_lines(self):
         # c0 moved on one of the low decks: that run is on a line of its own for the deck
         # (another c0) and pairs with the run at the same deck for c0.
         runs = [self.FakeRun("a", 0.15), self.FakeRun("b", 0.12),
                 self.FakeRun("b-c0", 0.12, c0=0.005)]
-        result = dict(report.site_sensitivity(runs))
+        result = dict(sensitivity.site_sensitivity(runs, SITE))
         self.assertEqual(sorted(result), ["c0_height", "deck_height"])
         self.assertEqual([list(by) for _, by in result["deck_height"]], [[0.12, 0.15]])
         self.assertEqual([list(by) for _, by in result["c0_height"]], [[0.005, 0.01]])
-        self.assertEqual(report.site_sensitivity([self.FakeRun("a"), self.FakeRun("b")]), [])
+        self.assertEqual(sensitivity.site_sensitivity([self.FakeRun("a"), self.FakeRun("b")],
+                                                      SITE), [])
 
     def test_lines_of_one_configuration_at_two_steps_are_told_apart(self):
         runs = [self.FakeRun("fixed-150"), self.FakeRun("fixed-120", 0.12),
                 self.FakeRun("adapt-150", dt=1e-4), self.FakeRun("adapt-120", 0.12, dt=1e-4)]
         for r in runs[2:]:
             r.case = {"time": {"step": 1e-4, "courant_action": "adapt", "courant_max": 0.2}}
-        (key, lines), = report.site_sensitivity(runs)
+        (key, lines), = sensitivity.site_sensitivity(runs, SITE)
         self.assertEqual([label for label, _ in lines],
                          ["C4 no protection, h1/l0 = 32",
                           "C4 no protection, h1/l0 = 32 (Δt [ms]: 0.1, adapted to C ≤ 0.2)"])
         self.assertEqual([sorted(r.name for r in by.values()) for _, by in lines],
                          [["fixed-120", "fixed-150"], ["adapt-120", "adapt-150"]])
 
+
 class StepSensitivity(unittest.TestCase):
-    """report.step_sensitivity and step_rows: runs that differ in time.step alone."""
+    """sensitivity.step_sensitivity and step_rows: runs that differ in time.step alone."""
 
     class FakeRun:
         def __init__(self, name, dt, protection="none", adapt=True, jitter=0.0, wall=40.0,
@@ -811,7 +781,7 @@ class StepSensitivity(unittest.TestCase):
                                  else "solid horizontal 0.040 m")
             self.case = {"time": {"step": dt, "courant_action": "adapt" if adapt else "warn",
                                   "courant_max": 0.2}}
-            self.site_values = dict(report.SITE_DEFAULTS)
+            self.site_values = dict(SITE)
             self.Ip, self.IF_wall, self.Vm = 700.0, wall, 0.01
             self.prov = {"steps": steps if steps is not None else round(2.0 / dt)}
 
@@ -823,12 +793,12 @@ class StepSensitivity(unittest.TestCase):
         fixed = self.FakeRun("fixed", 5e-5, adapt=False)       # another Courant setting: alone
         seeded = self.FakeRun("seeded", 2.5e-5, jitter=1e-6)   # an ensemble member: no point
         runs = [ref100, ref050, plate100, plate050, fixed, seeded]
-        lines = report.step_sensitivity(runs)
+        lines = sensitivity.step_sensitivity(runs)
         self.assertEqual([label for label, _ in lines],
                          ["C4 no protection, h1/l0 = 64, shortened where C > 0.2",
                           "C4 solid horizontal 0.040 m, h1/l0 = 64, shortened where C > 0.2"])
         self.assertEqual([list(by) for _, by in lines], [[1e-4, 5e-5], [1e-4, 5e-5]])
-        header, rows = report.step_rows(lines, report.References(runs, {}))
+        header, rows = sensitivity.step_rows(lines, references.References(runs, {}))
         self.assertEqual(header[1:3], ["Δt [ms]", "steps (end/Δt)"])
         self.assertEqual(rows[0][2], "20147 (20000)")           # 147 steps added by the limit
         # By hand: (40 - 38)/40 = 5 %; (36 - 35.28)/36 = 2 %, each against its own step.
@@ -837,7 +807,7 @@ class StepSensitivity(unittest.TestCase):
         for row, want in zip(rows[2:], (5.0, 2.0)):
             self.assertAlmostEqual(row[-3], want, places=9)   # float rounding only
         self.assertIsNone(rows[0][-3])                           # no reduction of a reference
-        self.assertEqual(report.step_sensitivity([ref100, plate100, fixed]), [])
+        self.assertEqual(sensitivity.step_sensitivity([ref100, plate100, fixed]), [])
 
 
 
@@ -857,7 +827,7 @@ class EndedBeforeTf(unittest.TestCase):
             f.write("time [s],Fx [N/m]\n")
             for t in times(end):
                 f.write(f"{t},10.0\n")   # 10 N/m throughout: I_F = 10 × min(end, t_f)
-        return report.Run(folder)
+        return runs.Run(folder, KNOWN)
 
     def test_a_short_run_is_named_and_its_impulse_is_its_own(self):
         with tempfile.TemporaryDirectory() as root:
@@ -868,11 +838,143 @@ class EndedBeforeTf(unittest.TestCase):
             # Trapezoids of a constant are exact: 10 × 0.2 and 10 × 1.7 (t_f of C4).
             self.assertAlmostEqual(short.IF_wall, 2.0, delta=1e-9)
             self.assertAlmostEqual(whole.IF_wall, 17.0, delta=1e-9)
-            header, rows = report.derived_rows([short, whole], report.References([], {}))
+            header, rows = tables.derived_rows([short, whole], references.References([], {}))
             note = {row[0]: row[header.index("note")] for row in rows}
             self.assertIn("ended at 0.2 s, before t_f = 1.7 s: I_F and V_m cover 0–0.2 s",
                           note["short"])
             self.assertNotIn("ended at", note["whole"])
+
+
+class Folders(unittest.TestCase):
+    """runs.collect: run and study folders, the binary asked once for what provenance.json
+    does not hold, and the study members the report refuses."""
+
+    @staticmethod
+    def folder(root, name, green_water=None, status="completed",
+               case="[particles]\nspacing = 0.0075\n"):
+        folder = os.path.join(root, name)
+        os.makedirs(folder)
+        prov = {"status": status}
+        if green_water is not None:
+            prov["green_water"] = green_water
+        with open(os.path.join(folder, "provenance.json"), "w") as f:
+            json.dump(prov, f)
+        if case is not None:
+            with open(os.path.join(folder, "case.toml"), "w") as f:
+                f.write(case)
+        return folder
+
+    def test_the_binary_is_asked_once_for_the_decks_provenance_lacks(self):
+        with tempfile.TemporaryDirectory() as root:
+            gw = {"h0": 0.3, "resolution": 16.0, "deck_height": 0.125}
+            old = self.folder(root, "old", gw)                      # before as_built was kept
+            new = self.folder(root, "new", dict(gw, as_built={"deck_height": 0.1305}))
+            bare = self.folder(root, "bare", gw, case=None)         # a record without case.toml
+            failed = self.folder(root, "failed", gw, status="failed")
+            asked = []
+
+            def provide(folders):
+                asked.append(list(folders))
+                return Facts(dict(FACTS, runs={old: {"as_built": {"deck_height": 0.1275}}}))
+
+            got, studies, known = runs.collect([old, new, bare, failed, old], provide)
+            self.assertEqual(asked, [[old]])
+            self.assertEqual([r.name for r in got], ["old", "new", "bare", "failed"])
+            # The binary's deck where provenance.json has none; a recorded one as recorded.
+            self.assertEqual([runs.deck_built(r) for r in got], [0.1275, 0.1305, None, None])
+            self.assertEqual(got[0].site, "deck_height 0.125 m")
+            self.assertEqual((studies, known.site_defaults), ([], SITE))
+            with self.assertRaises(ReportError) as err:
+                runs.collect([os.path.join(root, "old", "series")], provide)
+            self.assertIn("neither a run folder", str(err.exception))
+
+    def study(self, root, members, base="/nonexistent/base.toml"):
+        folder = os.path.join(root, "study")
+        os.makedirs(folder, exist_ok=True)
+        with open(os.path.join(folder, "study.json"), "w") as f:
+            json.dump({"study": "s", "base": base, "members": [
+                {"name": name, "folder": name, "overrides": overrides}
+                for name, overrides in members]}, f)
+        return folder
+
+    def test_a_study_member_without_green_water_is_refused(self):
+        with tempfile.TemporaryDirectory() as root:
+            study = self.study(root, [("c4-none", ["green_water.h0=0.3"]),
+                                      ("c1-none", ["green_water.h0=0.171"]),
+                                      ("c1-solid", ["green_water.h0=0.171"])])
+            self.folder(study, "c4-none", {"h0": 0.3, "resolution": 32.0})
+            self.folder(study, "c1-none")           # provenance.json without green_water
+            with self.assertRaises(ReportError) as err:
+                runs.collect([study], facts.fixed(FACTS))
+            self.assertIn("(c1-none): written by an older greenmps", str(err.exception))
+            # A member not run is listed as such; what it would be is not guessed from its
+            # overrides (the binary alone applies them).
+            os.remove(os.path.join(study, "c1-none", "provenance.json"))
+            got, studies, _ = runs.collect([study], facts.fixed(FACTS))
+            self.assertEqual([(r.name, r.status, r.event) for r in got],
+                             [("c4-none", "completed", "C4"), ("c1-none", "not run", "?"),
+                              ("c1-solid", "not run", "?")])
+            self.assertEqual([s["study"] for s in studies], ["s"])
+
+    def test_a_study_of_other_cases_is_read(self):
+        with tempfile.TemporaryDirectory() as root:
+            base = os.path.join(root, "dam-break.toml")
+            with open(base, "w") as f:
+                f.write("[case]\nname = \"dam-break\"\n")
+            study = self.study(root, [("fine", ["particles.spacing=0.005"])], base)
+            self.folder(study, "fine")              # no [green_water]: none in provenance
+            got, _, _ = runs.collect([study], facts.fixed(FACTS))
+            self.assertEqual([(r.name, r.complete, r.event) for r in got],
+                             [("fine", False, "?")])
+
+
+class BinaryFacts(unittest.TestCase):
+    """facts.from_binary: one `greenmps facts FOLDER...`, its failures named."""
+
+    @staticmethod
+    def stand_in(root, body):
+        path = os.path.join(root, "greenmps")
+        with open(path, "w") as f:
+            f.write("#!/bin/sh\n" + body)
+        os.chmod(path, os.stat(path).st_mode | stat.S_IXUSR)
+        return path
+
+    def test_the_facts_are_read_and_failures_name_the_binary(self):
+        with tempfile.TemporaryDirectory() as root:
+            def error(binary):
+                with self.assertRaises(ReportError) as err:
+                    facts.from_binary(binary)(["a"])
+                return str(err.exception)
+
+            missing = os.path.join(root, "none", "greenmps")
+            self.assertIn(f"cannot run the greenmps binary {missing}", error(missing))
+            self.assertIn("--greenmps", error(missing))
+            failing = self.stand_in(root, "echo 'greenmps: unknown command' >&2; exit 2\n")
+            self.assertIn(f"`{failing} facts` failed (exit 2): greenmps: unknown command",
+                          error(failing))
+            self.stand_in(root, "echo hello\n")
+            self.assertIn("printed no JSON object", error(failing))
+            self.stand_in(root, "echo '{\"runs\": {}}'\n")
+            self.assertIn("green_water_defaults", error(failing))
+            args = os.path.join(root, "args")
+            self.stand_in(root, f"echo \"$@\" > {args}\ncat <<'EOF'\n{json.dumps(FACTS)}\nEOF\n")
+            known = facts.from_binary(failing)(["run a", "run-b"])
+            self.assertEqual((known.site_defaults, known.slat_angle),
+                             (SITE, FACTS["slat_angle"]))
+            with open(args) as f:
+                self.assertEqual(f.read(), "facts run a run-b\n")
+
+    @unittest.skipUnless(GREENMPS, "no greenmps binary given (test_report.py GREENMPS)")
+    def test_the_binary_prints_the_facts_the_report_reads(self):
+        # A deck-height record from before provenance.json kept the deck as built: at
+        # h1/l0 = 16 the deck of 0.125 m is built on the lattice line at 0.1275 m
+        # (GreenWater.TheDeckIsBuiltOnTheNearestLatticeLine checks the builder).
+        record = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "docs",
+                              "study", "deck-height-records", "res016-deck125")
+        known = facts.from_binary(GREENMPS)([record])
+        self.assertEqual(known.site_defaults, SITE)
+        self.assertEqual(known.slat_angle, FACTS["slat_angle"])
+        self.assertAlmostEqual(known.as_built(record)["deck_height"], 0.1275, delta=1e-12)
 
 
 if __name__ == "__main__":

@@ -13,7 +13,7 @@ must be found:
   - a rise by a factor 3 over the 1.5 s (the motion after a damped release climbs back by
     about 2-3): found in at least 90 % of 500 draws (measured 97.4 %);
   - an instability, a factor 50 in 1.5 s (the surface flags frozen: 0.013 to 0.67 m/s in
-    2.4 s, docs/validation.md): found in every draw;
+    2.4 s, docs/history/hydrostatics.md): found in every draw;
   - fewer than MIN_WINDOWS windows: hydrostatic.py does not call it tested.
 The draws are seeded: the rates are the same at every run.
 """

@@ -16,7 +16,7 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
 from series import read_series  # noqa: E402
-import report_metrics as rm  # noqa: E402
+from report import metrics as rm  # noqa: E402
 
 
 def summary(run):

@@ -4,7 +4,7 @@
 Usage: protection.py REFERENCE_RUN PROTECTED_RUN --min-reduction PERCENT [--table OUT.md]
 
 Computes the force impulse on a0, I_F = ∫_0^{t_f} Fx dt (t_f = 1.3 s for C1, 1.7 s for C4,
-paper §6.3; tools/report_metrics.py), of both runs and requires the protected run's
+paper §6.3; tools/report/metrics.py), of both runs and requires the protected run's
 reduction (|ref| − |value|) / |ref| to be at least PERCENT. The CTest use: C1 with the solid
 vertical plate of lb = 0.075 m, which the paper reports removes the C1 impulse on the wall
 (100 %); "nearly removes" is asserted as at least 90 %.
@@ -17,7 +17,7 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "..", "tools"))
 sys.path.insert(0, HERE)
-import report_metrics as rm  # noqa: E402
+from report import metrics as rm  # noqa: E402
 from series import read_series  # noqa: E402
 
 
