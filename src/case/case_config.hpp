@@ -30,6 +30,7 @@ struct Shape {
 
 /// A region filled with fluid particles at t = 0.
 struct FluidRegion {
+  static constexpr double kMaxSpeed = 1e3;  // m/s per component of the initial velocity
   std::string name;
   Shape shape;
   Point2 velocity{0.0, 0.0};  // initial velocity [m/s]
@@ -45,6 +46,7 @@ struct Body {
 
 /// A measurement sampled every output interval into series/<name>.csv.
 struct ProbeConfig {
+  static constexpr double kMaxRadius = 100.0;  // l0: of a pressure radius, an elevation width
   std::string name;
   /// "force" (on `body`, optionally only its particles inside `region`),
   /// "pressure" (at `point`), "elevation" (free surface on the vertical line x = `x`),
@@ -78,14 +80,19 @@ struct ParticlesConfig {
 };
 
 struct TimeConfig {
-  double step = 0.0;                    // Δt [s], required
-  double end = 0.0;                     // [s], required
-  double output_interval = 1.0e-3;      // series sampling [s]
-  double snapshot_interval = 0.05;      // VTU snapshots [s]; 0 = none
-  double courant_max = 0.2;             // C = max|u| Δt / l0
-  std::string courant_action = "warn";  // "warn" | "adapt" | "stop"
-  double step_min = 1.0e-7;             // smallest Δt "adapt" may use [s]
-  double checkpoint_interval = 0.1;     // checkpoint every this much simulated time [s]; 0 = off
+  static constexpr double kMinStep = 1e-9;         // s: the ends of step's range
+  static constexpr double kMaxStep = 1.0;          // s
+  static constexpr double kMaxEnd = 1e6;           // s: of end, the intervals and gravity_ramp
+  static constexpr double kMaxSteps = 1e12;        // end / step: more than any run can take
+  static constexpr double kMaxWallInterval = 1e7;  // s of wall time between checkpoints
+  double step = 0.0;                               // Δt [s], required
+  double end = 0.0;                                // [s], required
+  double output_interval = 1.0e-3;                 // series sampling [s]
+  double snapshot_interval = 0.05;                 // VTU snapshots [s]; 0 = none
+  double courant_max = 0.2;                        // C = max|u| Δt / l0
+  std::string courant_action = "warn";             // "warn" | "adapt" | "stop"
+  double step_min = 1.0e-7;                        // smallest Δt "adapt" may use [s]
+  double checkpoint_interval = 0.1;  // checkpoint every this much simulated time [s]; 0 = off
   double checkpoint_wall_interval = 600.0;  // and every this many wall seconds; 0 = off
 };
 
@@ -94,7 +101,6 @@ struct TimeConfig {
 /// the method's lattice rather than from the generated one (docs/case-format.md).
 struct SettleConfig {
   static constexpr double kMaxTime = 1000.0;  // [s]: the upper end of time's range
-  static constexpr double kMaxSteps = 1e12;   // the most steps settling may take
   double time = 0.0;                          // [s] of settling before t = 0; 0 = none
   double damping_time = 0.2;  // τ [s]: each step multiplies fluid velocities by exp(−Δt/τ)
   // [s]: the last part of the settling runs undamped, so that the run starts from the motion
@@ -108,10 +114,13 @@ struct SettleConfig {
 };
 
 struct PhysicsConfig {
-  double density = 1001.0;              // ρ [kg/m³]
-  double kinematic_viscosity = 1.0e-6;  // ν [m²/s]
-  Point2 gravity{0.0, -9.81};           // g [m/s²]
-  double gravity_ramp = 0.0;            // [s]: g grows as (1 − cos(π t/T))/2 over T; 0 = at once
+  static constexpr double kMaxDensity = 1e5;    // kg/m³ (mercury: 13 546)
+  static constexpr double kMaxViscosity = 1.0;  // m²/s (a million times water's)
+  static constexpr double kMaxGravity = 100.0;  // m/s² per component (about 10 g)
+  double density = 1001.0;                      // ρ [kg/m³]
+  double kinematic_viscosity = 1.0e-6;          // ν [m²/s]
+  Point2 gravity{0.0, -9.81};                   // g [m/s²]
+  double gravity_ramp = 0.0;  // [s]: g grows as (1 − cos(π t/T))/2 over T; 0 = at once
 };
 
 struct DomainConfig {
@@ -141,7 +150,8 @@ inline constexpr double kSlatAngleVertical = 45.0;     // [deg]
 
 /// [green_water] (SPEC §3): see green_water.hpp for what it expands into.
 struct GreenWaterProtection {
-  std::string type = "none";    // "none" | "solid" | "grating"
+  static constexpr double kMinSlatPitch = 1e-4;  // m: the ends of slat_pitch's range, [1e-4, 1]
+  std::string type = "none";                     // "none" | "solid" | "grating"
   std::string orientation;      // "vertical" | "horizontal" (required unless type = none)
   double length = 0.0;          // lb [m]
   double thickness = 0.006;     // tb [m]
@@ -155,7 +165,8 @@ struct GreenWaterProtection {
 };
 
 struct GreenWaterConfig {
-  double h0 = 0.0;  // reservoir column [m], required
+  static constexpr double kMaxResolution = 1e5;  // h1/l0
+  double h0 = 0.0;                               // reservoir column [m], required
   double h1 = 0.120;
   double tank_length = 1.0;
   double tank_height = 0.45;

@@ -151,44 +151,52 @@ void readTime(const TableReader& top, TimeConfig& t) {
   const TableReader r = top.subTable("time");
   r.expectKeys({"step", "end", "output_interval", "snapshot_interval", "courant_max",
                 "courant_action", "step_min", "checkpoint_interval", "checkpoint_wall_interval"});
-  t.step = r.requiredNumber("step", greaterThan(0.0));
-  Range end_range = atLeast(t.step);
+  t.step = r.requiredNumber("step", in(TimeConfig::kMinStep, TimeConfig::kMaxStep, "[]"));
+  Range end_range = in(t.step, TimeConfig::kMaxEnd, "[]");
   end_range.lo_name = "time.step";
   t.end = r.requiredNumber("end", end_range);
-  t.output_interval = r.number("output_interval", t.output_interval, greaterThan(0.0));
-  t.snapshot_interval = r.number("snapshot_interval", t.snapshot_interval, atLeast(0.0));
+  // The run counts its steps in a 64-bit integer; past kMaxSteps no machine finishes it.
+  if (t.end / t.step > TimeConfig::kMaxSteps) {
+    char what[160];
+    std::snprintf(what, sizeof what,
+                  " = %g s is %.3g steps of time.step = %g s, more than any run can take (at "
+                  "most %.0e): a shorter end or a longer step",
+                  t.end, t.end / t.step, t.step, TimeConfig::kMaxSteps);
+    r.fail("end", r.path("end") + what);
+  }
+  t.output_interval =
+      r.number("output_interval", t.output_interval, in(0.0, TimeConfig::kMaxEnd, "(]"));
+  t.snapshot_interval =
+      r.number("snapshot_interval", t.snapshot_interval, in(0.0, TimeConfig::kMaxEnd, "[]"));
   t.courant_max = r.number("courant_max", t.courant_max, in(0.0, 1.0, "(]"));
   t.courant_action = r.choice("courant_action", t.courant_action, {"warn", "adapt", "stop"});
   Range step_min_range = in(0.0, t.step, "(]");
   step_min_range.hi_name = "time.step";
   t.step_min = r.number("step_min", std::min(t.step_min, t.step), step_min_range);
-  t.checkpoint_interval = r.number("checkpoint_interval", t.checkpoint_interval, atLeast(0.0));
-  t.checkpoint_wall_interval =
-      r.number("checkpoint_wall_interval", t.checkpoint_wall_interval, atLeast(0.0));
+  t.checkpoint_interval =
+      r.number("checkpoint_interval", t.checkpoint_interval, in(0.0, TimeConfig::kMaxEnd, "[]"));
+  t.checkpoint_wall_interval = r.number("checkpoint_wall_interval", t.checkpoint_wall_interval,
+                                        in(0.0, TimeConfig::kMaxWallInterval, "[]"));
 }
 
 void readPhysics(const TableReader& top, PhysicsConfig& p) {
   const TableReader r = top.subTable("physics");
   r.expectKeys({"density", "kinematic_viscosity", "gravity", "gravity_ramp"});
-  p.density = r.number("density", p.density, greaterThan(0.0));
-  p.kinematic_viscosity = r.number("kinematic_viscosity", p.kinematic_viscosity, atLeast(0.0));
-  p.gravity = r.point("gravity", p.gravity);
-  p.gravity_ramp = r.number("gravity_ramp", p.gravity_ramp, atLeast(0.0));
+  p.density = r.number("density", p.density, in(0.0, PhysicsConfig::kMaxDensity, "(]"));
+  p.kinematic_viscosity = r.number("kinematic_viscosity", p.kinematic_viscosity,
+                                   in(0.0, PhysicsConfig::kMaxViscosity, "[]"));
+  p.gravity = r.point("gravity", p.gravity,
+                      in(-PhysicsConfig::kMaxGravity, PhysicsConfig::kMaxGravity, "[]"));
+  p.gravity_ramp = r.number("gravity_ramp", p.gravity_ramp, in(0.0, TimeConfig::kMaxEnd, "[]"));
 }
 
-/// [settle], after [time]: its time becomes whole steps of time.step, which a long must hold.
+/// [settle], after [time]: its time becomes whole steps of time.step (at most
+/// kMaxTime / TimeConfig::kMinStep = 1e12, which a long holds).
 void readSettle(const TableReader& top, SettleConfig& s, double step) {
   const TableReader r = top.subTable("settle");
   r.expectKeys({"time", "damping_time", "free_time"});
   s.time = r.number("time", s.time, in(0.0, SettleConfig::kMaxTime, "[]"));
-  if (s.time / step > SettleConfig::kMaxSteps) {
-    char what[96];
-    std::snprintf(what, sizeof what, " = %g s is %.3g steps of time.step = %g s", s.time,
-                  s.time / step, step);
-    r.fail("time", r.path("time") + what +
-                       ", more than any run can take: a longer time.step or a shorter settling");
-  }
-  s.damping_time = r.number("damping_time", s.damping_time, greaterThan(0.0));
+  s.damping_time = r.number("damping_time", s.damping_time, in(0.0, SettleConfig::kMaxTime, "(]"));
   // Below settle.time while there is a settling; with time = 0 (settling off, as one --set
   // can make it) it is left unused.
   Range free_range = s.time > 0.0 ? in(0.0, s.time, "[)") : atLeast(0.0);
@@ -224,10 +232,12 @@ void readMethod(const TableReader& top, Method& m) {
   m.pressure_gradient = r.choiceOf("pressure_gradient", m.pressure_gradient);
   m.source_pnd = r.choiceOf("source_pnd", m.source_pnd);
   m.source_velocity = r.choiceOf("source_velocity", m.source_velocity);
-  m.compressibility = r.number("compressibility", m.compressibility, atLeast(0.0));
-  m.disturbance_speed = r.number("disturbance_speed", m.disturbance_speed, greaterThan(0.0));
+  m.compressibility =
+      r.number("compressibility", m.compressibility, in(0.0, kMaxCompressibility, "[]"));
+  m.disturbance_speed =
+      r.number("disturbance_speed", m.disturbance_speed, in(0.0, kMaxDisturbanceSpeed, "(]"));
   m.surface_beta = r.number("surface_beta", m.surface_beta, in(0.0, 1.0, "()"));
-  m.surface_delta = r.number("surface_delta", m.surface_delta, atLeast(0.0));
+  m.surface_delta = r.number("surface_delta", m.surface_delta, in(0.0, 5.0, "[]"));
   m.wall_surface = r.choiceOf("wall_surface", m.wall_surface);
   m.surface_hysteresis = r.number("surface_hysteresis", m.surface_hysteresis, in(0.0, 0.2, "[]"));
   m.surface_band = r.number("surface_band", m.surface_band, in(0.0, 0.1, "[]"));
@@ -300,7 +310,7 @@ void readOutput(const TableReader& top, OutputConfig& o) {
   r.expectKeys({"vtk", "log_every_step", "width"});
   o.vtk = r.boolean("vtk", o.vtk);
   o.log_every_step = r.boolean("log_every_step", o.log_every_step);
-  o.width = r.number("width", o.width, atLeast(0.0));
+  o.width = r.number("width", o.width, in(0.0, toml_reader::kMaxCoordinate, "[]"));
 }
 
 /// Fails when `name` was already used by an earlier element of the same array.
@@ -322,7 +332,8 @@ FluidRegion readFluid(const TableReader& r) {
   FluidRegion f;
   f.name = readName(r, false);
   f.line = r.line();
-  f.velocity = r.point("velocity", f.velocity);
+  f.velocity =
+      r.point("velocity", f.velocity, in(-FluidRegion::kMaxSpeed, FluidRegion::kMaxSpeed, "[]"));
   const auto keys = presentShapeKeys(r, {"box", "polygon"});
   if (keys.empty()) r.failHere("fluid " + inQuotes(f.name) + " has no shape: give box or polygon");
   if (keys.size() > 1) {
@@ -391,10 +402,10 @@ ProbeConfig readProbe(const TableReader& r) {
   } else if (p.type == "pressure") {
     p.point = r.requiredPoint("point");
     p.from = r.choice("from", p.from, {"fluid", "wall", "all"});
-    p.radius = r.number("radius", p.radius, greaterThan(0.0));
+    p.radius = r.number("radius", p.radius, in(0.0, ProbeConfig::kMaxRadius, "(]"));
   } else if (p.type == "elevation") {
-    p.x = r.requiredNumber("x");
-    p.width = r.number("width", p.width, greaterThan(0.0));
+    p.x = r.requiredNumber("x", toml_reader::coordinateRange());
+    p.width = r.number("width", p.width, in(0.0, ProbeConfig::kMaxRadius, "(]"));
   } else if (p.type == "volume") {
     r.required("region");
     readRegion(r, p);

@@ -207,7 +207,8 @@ void readProtection(const TableReader& gw, GreenWaterConfig& g) {
   if (p.type != "grating") return;
   p.slat_angle = r.number("slat_angle", vertical ? kSlatAngleVertical : kSlatAngleHorizontal,
                           in(0.0, 180.0, "()"));
-  p.slat_pitch = r.number("slat_pitch", p.thickness, greaterThan(0.0));
+  p.slat_pitch =
+      r.number("slat_pitch", p.thickness, in(GreenWaterProtection::kMinSlatPitch, 1.0, "[]"));
   Range t_range = in(0.0, p.slat_pitch, "()");
   t_range.hi_name = "green_water.protection.slat_pitch";
   p.slat_thickness = r.number("slat_thickness", p.thickness / 3.0, t_range);
@@ -223,8 +224,10 @@ std::optional<GreenWaterConfig> readGreenWater(const TableReader& top) {
                 "resolution", "protection"});
   GreenWaterConfig g;
   g.line = r.line();
-  g.tank_length = r.number("tank_length", g.tank_length, greaterThan(0.0));
-  g.tank_height = r.number("tank_height", g.tank_height, greaterThan(0.0));
+  g.tank_length =
+      r.number("tank_length", g.tank_length, in(0.0, toml_reader::kMaxCoordinate, "(]"));
+  g.tank_height =
+      r.number("tank_height", g.tank_height, in(0.0, toml_reader::kMaxCoordinate, "(]"));
   const std::string L = "green_water.tank_length", H = "green_water.tank_height";
   g.h0 = r.requiredNumber("h0", named(in(0.0, g.tank_height, "(]"), "", H));
   g.h1 = r.number("h1", g.h1, named(in(0.0, g.tank_height, "(]"), "", H));
@@ -245,7 +248,7 @@ std::optional<GreenWaterConfig> readGreenWater(const TableReader& top) {
   g.wp0_x = r.number("wp0_x", g.wp0_x, named(in(0.0, g.tank_length, "()"), "", L));
   g.c0_height = r.number("c0_height", g.c0_height,
                          named(in(0.0, g.a0_height, "[]"), "", "green_water.a0_height"));
-  g.resolution = r.number("resolution", 0.0, greaterThan(0.0));
+  g.resolution = r.number("resolution", 0.0, in(0.0, GreenWaterConfig::kMaxResolution, "(]"));
   readProtection(r, g);
   // The hexagonal rows fill fluid boxes that no body reaches into and that meet no other box:
   // the green-water tank's fluids meet the structure and each other.

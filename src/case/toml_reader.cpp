@@ -314,7 +314,16 @@ double toNumber(const toml::node& node, const std::string& path, const Origins& 
   return v;
 }
 
+Range coordinateRange() {
+  return in(-kMaxCoordinate, kMaxCoordinate, "[]");
+}
+
 Point2 toPoint(const toml::node& node, const std::string& path, const Origins& origins) {
+  return toPoint(node, path, origins, coordinateRange());
+}
+
+Point2 toPoint(const toml::node& node, const std::string& path, const Origins& origins,
+               const Range& range) {
   const auto* a = node.as_array();
   if (!a)
     origins.fail(&node, path + " must be an array of 2 numbers [x, y], got " + typeName(node));
@@ -322,7 +331,13 @@ Point2 toPoint(const toml::node& node, const std::string& path, const Origins& o
     origins.fail(&node, path + " must be an array of 2 numbers [x, y], got an array of " +
                             std::to_string(a->size()) + " elements");
   }
-  return {toNumber(*a->get(0), path + "[0]", origins), toNumber(*a->get(1), path + "[1]", origins)};
+  Point2 v{};
+  for (std::size_t d = 0; d < 2; ++d) {
+    const std::string element = path + "[" + std::to_string(d) + "]";
+    v[d] = toNumber(*a->get(d), element, origins);
+    checkRange(v[d], range, *a->get(d), element, origins);
+  }
+  return v;
 }
 
 // ---- TableReader --------------------------------------------------------------------------
@@ -442,9 +457,13 @@ std::string TableReader::choice(std::string_view key, const std::string& fallbac
   return v;
 }
 
-Point2 TableReader::point(std::string_view key, const Point2& fallback) const {
+Point2 TableReader::point(std::string_view key, const Point2& fallback, const Range& range) const {
   const toml::node* node = get(key);
-  return node ? toPoint(*node, path(key), *origins_) : fallback;
+  return node ? toPoint(*node, path(key), *origins_, range) : fallback;
+}
+
+Point2 TableReader::point(std::string_view key, const Point2& fallback) const {
+  return point(key, fallback, coordinateRange());
 }
 
 Point2 TableReader::requiredPoint(std::string_view key) const {

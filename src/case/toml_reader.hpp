@@ -63,6 +63,12 @@ Range atLeast(double lo);
 /// `brackets` is two characters among "[(" and "])", e.g. in(0, 1, "(]") for 0 < v <= 1.
 Range in(double lo, double hi, std::string_view brackets);
 
+/// Where a position may lie [m]: within 10 km of the origin (a green-water flume is metres; a
+/// coordinate past this is a slip of units or exponent, and would overflow the lattice's
+/// node indices at a fine spacing).
+inline constexpr double kMaxCoordinate = 1.0e4;
+Range coordinateRange();
+
 /// The shortest text that reads back as exactly `v` (std::to_chars).
 std::string formatNumber(double v);
 std::string formatPoint(const Point2& p);  // "[x, y]"
@@ -80,6 +86,9 @@ toml::table parseDocument(std::string_view text, const std::string& source_name)
 
 /// Conversions of single nodes; `path` names the node in messages ("physics.gravity").
 double toNumber(const toml::node& node, const std::string& path, const Origins& origins);
+/// A point [x, y]; each coordinate must lie in `range` (default: kCoordinateRange).
+Point2 toPoint(const toml::node& node, const std::string& path, const Origins& origins,
+               const Range& range);
 Point2 toPoint(const toml::node& node, const std::string& path, const Origins& origins);
 
 /// Reads one table of the schema. The table may be absent (null): optional keys then give
@@ -123,6 +132,8 @@ class TableReader {
                                     std::vector<std::string_view>(names.begin(), names.end()));
     return *valueNamed<E>(name);
   }
+  /// A point whose coordinates lie in `range` (positions: kCoordinateRange, the default).
+  Point2 point(std::string_view key, const Point2& fallback, const Range& range) const;
   Point2 point(std::string_view key, const Point2& fallback) const;
   Point2 requiredPoint(std::string_view key) const;
 

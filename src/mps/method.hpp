@@ -93,6 +93,10 @@ constexpr std::optional<E> valueNamed(std::string_view name) {
 
 /// The default A of method.shifting = "fixed" (stable for A <= 0.5: src/case/case_loader.cpp).
 inline constexpr double kFixedShiftingCoefficient = 0.01;
+/// The upper ends of method.compressibility's [m s²/kg] and disturbance_speed's [m/s] ranges:
+/// 10⁵ times the paper's α_c (1e-8), and beyond the speed of sound in water.
+inline constexpr double kMaxCompressibility = 1e-3;
+inline constexpr double kMaxDisturbanceSpeed = 1e4;
 
 /// The numerical method (SPEC §2). Every choice the paper leaves open is a named option, parsed
 /// once by the case loader; the solver branches on the enums, never on a name.

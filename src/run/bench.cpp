@@ -115,8 +115,9 @@ StepRecord timeSteps(const CaseConfig& config, Particles<2>& p, MpsSolver<2>& so
                      int steps) {
   std::vector<std::unique_ptr<Probe<2>>> probes;
   for (const auto& pc : config.probes) probes.push_back(createProbe<2>(pc, config));
-  const int sample_every =
-      std::max(1, static_cast<int>(std::lround(config.time.output_interval / dt)));
+  // At most every `steps + 1`: an interval longer than the timed steps samples none.
+  const int sample_every = static_cast<int>(
+      std::clamp(std::lround(config.time.output_interval / dt), 1L, static_cast<long>(steps) + 1L));
   StepRecord r;
   r.seconds.resize(static_cast<std::size_t>(steps));
   r.iterations.resize(r.seconds.size());
