@@ -1,7 +1,8 @@
 include(GoogleTest)
 
-# Unit tests: one binary, every tests/unit/*.cpp, each test a CTest entry labelled "unit".
-file(GLOB UNIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
+# Unit tests: one binary, every tests/unit/**/*.cpp (a file per unit, in the folders of
+# src/), each test a CTest entry labelled "unit".
+file(GLOB_RECURSE UNIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
 add_executable(unit_tests ${UNIT_TEST_SOURCES})
 target_link_libraries(unit_tests PRIVATE greenmps_core GTest::gtest GTest::gtest_main)
 target_compile_definitions(unit_tests PRIVATE GREENMPS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -1,5 +1,5 @@
-// Checkpoint files: exact round trip, fallback to the previous one when the newest is damaged,
-// refusal of another case; the resource estimate against the particles actually built.
+// Checkpoint files (run/checkpoint.hpp): exact round trip, other versions, the coarse operator,
+// fallback to the previous one when the newest is damaged, refusal of another case.
 #include <unistd.h>
 
 #include <cmath>
@@ -12,12 +12,11 @@
 
 #include <gtest/gtest.h>
 
+#include "../test_helpers.hpp"
 #include "case/case_loader.hpp"
 #include "case/geometry.hpp"
 #include "run/checkpoint.hpp"
-#include "run/estimate.hpp"
 #include "run/run.hpp"
-#include "test_helpers.hpp"
 
 namespace greenmps {
 namespace {
@@ -312,34 +311,6 @@ TEST(Checkpoint, ResumesTheCaseOfAnEarlierVersionWithoutTheKeysAddedSince) {
     EXPECT_NE(std::string(e.what()).find("\"jitter = 0.05\""), std::string::npos) << e.what();
   }
   fs::remove_all(dir);
-}
-
-TEST(ResourceEstimate, IsCloseToTheParticlesBuilt) {
-  for (const double l0 : {0.01, 0.004}) {
-    const CaseConfig c = test::tankCase(0.5, 0.2, 0.3, l0);
-    const ResourceEstimate e = estimateResources(c);
-    const double built = static_cast<double>(buildParticles(c).size());
-    EXPECT_GT(e.particles, 0.9 * built) << "l0 = " << l0;
-    EXPECT_LT(e.particles, 1.5 * built) << "l0 = " << l0;
-    EXPECT_EQ(e.steps, 10.0);
-  }
-}
-
-TEST(ResourceEstimate, RefusesAbsurdResolutionBeforeBuilding) {
-  CaseConfig c = test::tankCase(0.5, 0.2, 0.3, 1e-7);
-  c.fluids[0].line = 12;
-  const ResourceEstimate e = estimateResources(c);
-  EXPECT_GT(e.particles, 1e12);
-  try {
-    refuseOverMemory(c, e, 8e9, "--max-memory");
-    FAIL() << "expected CaseError";
-  } catch (const CaseError& err) {
-    EXPECT_EQ(err.line(), 12);
-    EXPECT_NE(err.message().find("--force"), std::string::npos) << err.what();
-  }
-  EXPECT_NO_THROW(refuseOverMemory(test::tankCase(0.5, 0.2, 0.3, 0.01),
-                                   estimateResources(test::tankCase(0.5, 0.2, 0.3, 0.01)), 8e9,
-                                   "--max-memory"));
 }
 
 }  // namespace

@@ -1,4 +1,5 @@
-// Study files: the matrix expansion (names, order, overrides) and its refusals.
+// Study files (study/study.hpp): the matrix expansion (names, order, overrides) and its
+// refusals, the members as loaded and described, selection, progress and launches.
 #include <gtest/gtest.h>
 
 #include <filesystem>

@@ -1,6 +1,5 @@
-// The [green_water] case type: expansion into fluids, bodies and probes, particle counts of
-// C4 against the paper's Table 3, every protection built (kinds, both faces, body ids, no
-// overlaps), the probe set, and the refusal of geometry the resolution cannot represent.
+// The [green_water] case type (case/green_water.hpp): its expansion, C4's counts against Table 3,
+// every protection built on the lattice, the probes, and geometry the resolution cannot hold.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -391,7 +390,7 @@ TEST(GreenWater, TheDeckIsBuiltOnTheNearestLatticeLine) {
   // deck_height rounded to a multiple of l0. Worked by hand (l0 = h1 / resolution):
   // 16 (7.5 mm): 0.125 -> 17 l0 = 0.1275, 0.130 -> 17 l0 as well (one geometry), 0.150 ->
   // 20 l0; 32 (3.75 mm): 0.125 -> 33 l0 = 0.12375, 0.130 -> 35 l0 = 0.13125; 64: 0.125 ->
-  // 67 l0 = 0.125625. tools/report.py (deck_as_built) states the same rule.
+  // 67 l0 = 0.125625. `greenmps facts` gives the report this deck.
   const struct {
     int resolution;
     double deck, surface;

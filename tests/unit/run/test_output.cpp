@@ -1,5 +1,5 @@
-// Run-folder writers: CSV text, flush-on-write, .pvd index, provenance.json, and VTU files read
-// back by a small independent parser of the appended-binary layout.
+// Run-folder writers (run/output.hpp): CSV text, flush-on-write, .pvd index, provenance.json,
+// and VTU files read back by a small independent parser of the appended-binary layout.
 #include <cstdint>
 #include <cstring>
 #include <filesystem>

@@ -1,5 +1,5 @@
-// The bench's own arithmetic: the paper's time step per resolution and the step time by
-// tenth of the run.
+// The bench's own arithmetic (run/bench.hpp): the paper's time step per resolution and the
+// step time by tenth of the run.
 #include <gtest/gtest.h>
 
 #include <vector>

@@ -1,4 +1,5 @@
-// The blow-up diagnosis names the right particle and its nearest neighbour.
+// The blow-up diagnosis (run/diagnose.hpp): the fastest particle, its pressure, compression and
+// nearest neighbour, and the first non-finite particle with where it started.
 #include <gtest/gtest.h>
 
 #include <cmath>
