@@ -56,6 +56,17 @@ MpsSolver<Dim>::MpsSolver(const SolverSetup& setup)
           std::min(re_small_, re_large_)),
       two_level_(setup.method.ppe_coarse_size * setup.spacing, setup.method.ppe_coarse_reuse) {
   for (int d = 0; d < Dim; ++d) gravity_[d] = setup.gravity[static_cast<std::size_t>(d)];
+  // The band's stiffness is the diagonal a full lattice of Dirichlet neighbours would add
+  // (c Σ w = 2d/λ0; K Σ 1/r³ for the higher-order Laplacian): at s = 1/2 the penalty weighs
+  // as much as the Laplacian.
+  band_stiffness_ = higher_order_laplacian_ > 0.0
+                        ? higher_order_laplacian_ * large_.inverse_cube_sum
+                        : 2.0 * Dim / large_.lambda0;
+  // The PPE's coefficients but the compressibility term ρ α_c / Δt², which is the step's.
+  ppe_coefficients_.re_large = re_large_;
+  ppe_coefficients_.lambda0 = large_.lambda0;
+  ppe_coefficients_.pnd0_large = large_.pnd0;
+  ppe_coefficients_.higher_order = higher_order_laplacian_;
 }
 
 template <int Dim>
@@ -100,10 +111,24 @@ template <int Dim>
 StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
   StepInfo info;
   info.dt = dt;
-  dt_ = dt;
-  const std::size_t n = p.size();
+  keepStartOfStep(p, info);   // 0. start-of-step state
+  predict(p, dt);             // 1. explicit step: u*, r*
+  searchNeighbours(p, info);  // 2. neighbour search at r*
+  computePndStar(p);          // 3. pnd* (and the source's divergence)
+  detectSurface(p, info);     // 4. free surface, NPCD
+  assemblePpe(p, dt, info);   // 5. PPE with the TCPI source
+  solvePressure(p, info);     // 6. solve
+  pressureGradient(p);        // 7. pressure gradient
+  correct(p, dt);             // 8. correction of u and r
+  collide(p, dt);             // 9. collision (method.collision)
+  shift(p, dt, info);         // 10. particle shifting (method.shifting)
+  measure(p, info);
+  time_ += dt;
+  return info;
+}
 
-  // 0. State at the start of the step, kept when the source asks for it.
+template <int Dim>
+void MpsSolver<Dim>::keepStartOfStep(Particles<Dim>& p, StepInfo& info) {
   {
     PhaseTimer t(times_.neighbours);
     info.neighbours_rebuilt = refreshNeighbours(p);
@@ -113,86 +138,53 @@ StepInfo MpsSolver<Dim>::step(Particles<Dim>& p, double dt) {
     computePnd(p, nl_, re_small_, pnd_start_);
   }
   if (source_velocity_start_) u_start_ = p.velocity;
+}
 
-  // 1. Explicit step: u* = u + Δt (ν ∇²u + g), r* = r + Δt u*.
-  {
-    PhaseTimer t(times_.predictor);
-    predict(p, dt);
-  }
-  // 2. Neighbour search at r*.
-  {
-    PhaseTimer t(times_.neighbours);
-    info.neighbours_rebuilt = refreshNeighbours(p) || info.neighbours_rebuilt;
-  }
-  // 3. pnd* with the source's divergence, and 4. free-surface detection (NPCD).
-  {
-    PhaseTimer t(times_.pnd_surface);
-    // The divergence waits for buildRhs in the scratch (free from the predictor's end to the
-    // pressure gradient; the sort at step 2 used it before).
-    work_vec_.resize(n);
-    computePndAndDivergence(p, nl_, re_small_, small_.pnd0,
-                            source_velocity_start_ ? u_start_ : p.velocity, p.pnd,
-                            [this](std::size_t i, double div) { work_vec_[i][0] = div; });
-    const double band = method_.surface_band;
-    info.surface = detectFreeSurface(p, nl_, p.pnd, re_small_, small_.pnd0,
-                                     method_.surface_beta + band, method_.surface_delta * l0_,
-                                     wall_surface_by_pnd_, method_.surface_hysteresis, l0_);
-    // The band's stiffness is the diagonal a full lattice of Dirichlet neighbours would add
-    // (c Σ w = 2d/λ0; K Σ 1/r³ for the higher-order Laplacian): at s = 1/2 the penalty
-    // weighs as much as the Laplacian.
-    if (band > 0.0)
-      info.surface = relaxSurfaceBand(p, p.pnd, small_.pnd0, method_.surface_beta, band,
-                                      higher_order_laplacian_ > 0.0
-                                          ? higher_order_laplacian_ * large_.inverse_cube_sum
-                                          : 2.0 * Dim / large_.lambda0,
-                                      band_penalty_);
-  }
-  // 5. PPE with the TCPI source (Eq. 6), assembled symmetric positive definite.
-  {
-    PhaseTimer t(times_.assembly);
-    info.unknowns = numberUnknowns(p, unknown_of_, particle_of_);
-    PpeCoefficients coef;
-    coef.re_large = re_large_;
-    coef.lambda0 = large_.lambda0;
-    coef.pnd0_large = large_.pnd0;
-    coef.compressibility = rho_ * method_.compressibility / (dt * dt);
-    coef.higher_order = higher_order_laplacian_;
-    if (method_.surface_band > 0.0) coef.penalty = &band_penalty_;
-    assemblePpeMatrix(p, nl_, unknown_of_, particle_of_, coef, matrix_);
-    buildRhs(p);
-    if (method_.ppe_preconditioner == PpePreconditioner::two_level)
-      two_level_.update(p, particle_of_, matrix_);
-  }
-  // 6. Solve (warm start from the last two pressures); P = 0 on the free surface.
-  {
-    PhaseTimer t(times_.solve);
-    solvePressure(p, info);
-  }
-  // 7. Pressure gradient and 8. correction of u and r.
-  {
-    PhaseTimer t(times_.correction);
-    pressureGradient(p);
-    correct(p, dt);
-    if (method_.collision == Collision::koshizuka) collide(p, dt);
-  }
-  // 9. Optional particle shifting (beyond the paper's method; off by default).
-  if (method_.shifting != Shifting::none) {
-    {
-      // The correction and the collision moved the particles since the lists were checked.
-      PhaseTimer t(times_.neighbours);
-      info.neighbours_rebuilt = refreshNeighbours(p) || info.neighbours_rebuilt;
-    }
-    PhaseTimer t(times_.correction);
-    shift(p, dt);
-  }
+template <int Dim>
+void MpsSolver<Dim>::searchNeighbours(Particles<Dim>& p, StepInfo& info) {
+  PhaseTimer t(times_.neighbours);
+  info.neighbours_rebuilt = refreshNeighbours(p) || info.neighbours_rebuilt;
+}
 
-  measure(p, info);
-  time_ += dt;
-  return info;
+template <int Dim>
+void MpsSolver<Dim>::computePndStar(Particles<Dim>& p) {
+  PhaseTimer t(times_.pnd_surface);
+  // The divergence waits for buildRhs in the scratch (free from the predictor's end to the
+  // pressure gradient; the sort at step 2 used it before).
+  work_vec_.resize(p.size());
+  computePndAndDivergence(p, nl_, re_small_, small_.pnd0,
+                          source_velocity_start_ ? u_start_ : p.velocity, p.pnd,
+                          [this](std::size_t i, double div) { work_vec_[i][0] = div; });
+}
+
+template <int Dim>
+void MpsSolver<Dim>::detectSurface(Particles<Dim>& p, StepInfo& info) {
+  PhaseTimer t(times_.pnd_surface);
+  const double band = method_.surface_band;
+  info.surface = detectFreeSurface(p, nl_, p.pnd, re_small_, small_.pnd0,
+                                   method_.surface_beta + band, method_.surface_delta * l0_,
+                                   wall_surface_by_pnd_, method_.surface_hysteresis, l0_);
+  if (band > 0.0)
+    info.surface = relaxSurfaceBand(p, p.pnd, small_.pnd0, method_.surface_beta, band,
+                                    band_stiffness_, band_penalty_);
+}
+
+template <int Dim>
+void MpsSolver<Dim>::assemblePpe(const Particles<Dim>& p, double dt, StepInfo& info) {
+  PhaseTimer t(times_.assembly);
+  info.unknowns = numberUnknowns(p, unknown_of_, particle_of_);
+  PpeCoefficients coef = ppe_coefficients_;
+  coef.compressibility = rho_ * method_.compressibility / (dt * dt);
+  if (method_.surface_band > 0.0) coef.penalty = &band_penalty_;
+  assemblePpeMatrix(p, nl_, unknown_of_, particle_of_, coef, matrix_);
+  buildRhs(p);
+  if (method_.ppe_preconditioner == PpePreconditioner::two_level)
+    two_level_.update(p, particle_of_, matrix_);
 }
 
 template <int Dim>
 void MpsSolver<Dim>::solvePressure(Particles<Dim>& p, StepInfo& info) {
+  PhaseTimer t(times_.solve);
   const std::size_t n = p.size();
   x_.resize(info.unknowns);
   parallelFor(info.unknowns, [&](std::size_t k) {
@@ -235,6 +227,7 @@ void MpsSolver<Dim>::measure(const Particles<Dim>& p, StepInfo& info) const {
 
 template <int Dim>
 void MpsSolver<Dim>::predict(Particles<Dim>& p, double dt) {
+  PhaseTimer t(times_.predictor);
   // Optional smooth start of gravity, evaluated mid-step: g (1 − cos(π t/T)) / 2, with t from
   // the start of the simulation (of settling, when there is any).
   const double t_mid = time_ - ramp_origin_ + 0.5 * dt;
@@ -272,6 +265,7 @@ void MpsSolver<Dim>::buildRhs(const Particles<Dim>& p) {
 
 template <int Dim>
 void MpsSolver<Dim>::pressureGradient(const Particles<Dim>& p) {
+  PhaseTimer t(times_.correction);
   // ⟨∇P⟩_i = (d / pnd0) Σ_j (P_j ∘ P_i) r_ij w_ij / |r_ij|²   (paper Eq. 3, SPEC §2 variants).
   const double c = Dim / small_.pnd0;
   const double re = re_small_;
@@ -425,6 +419,7 @@ void MpsSolver<Dim>::setDummyPressure(Particles<Dim>& p) const {
 
 template <int Dim>
 void MpsSolver<Dim>::correct(Particles<Dim>& p, double dt) {
+  PhaseTimer t(times_.correction);
   // u^{n+1} = u* − Δt/ρ ∇P,  r^{n+1} = r* + Δt (u^{n+1} − u*).
   parallelFor(p.size(), [&](std::size_t i) {
     if (p.kind[i] != Kind::fluid) return;
@@ -436,6 +431,8 @@ void MpsSolver<Dim>::correct(Particles<Dim>& p, double dt) {
 
 template <int Dim>
 void MpsSolver<Dim>::collide(Particles<Dim>& p, double dt) {
+  if (method_.collision != Collision::koshizuka) return;
+  PhaseTimer t(times_.correction);
   // Pairwise inelastic collision for particles closer than collision_distance l0 and
   // approaching (Koshizuka & Oka 1996; restitution e). Fixed particles have infinite mass.
   // Velocities are read from the corrected field and written to a copy: order-independent.
@@ -465,7 +462,14 @@ void MpsSolver<Dim>::collide(Particles<Dim>& p, double dt) {
 }
 
 template <int Dim>
-void MpsSolver<Dim>::shift(Particles<Dim>& p, double dt) {
+void MpsSolver<Dim>::shift(Particles<Dim>& p, double dt, StepInfo& info) {
+  if (method_.shifting == Shifting::none) return;
+  {
+    // The correction and the collision moved the particles since the lists were checked.
+    PhaseTimer t(times_.neighbours);
+    info.neighbours_rebuilt = refreshNeighbours(p) || info.neighbours_rebuilt;
+  }
+  PhaseTimer t(times_.correction);
   // Fickian particle shifting: δr_i = −D ⟨∇C⟩_i (concentrationGradientAt), with
   // D = A l0 |u_i| Δt ("velocity", Skillen et al. 2013) or A l0² ("fixed", Lind et al. 2012).
   // Particles near the free surface (a surface particle, or one with a surface fluid

@@ -86,7 +86,16 @@ class MpsSolver {
   const std::vector<double>& lastRhs() const { return rhs_; }
 
  private:
+  // The steps of docs/algorithm.md, each timed into its phase of PhaseTimes.
+  /// Step 0: the lists checked, pnd and u at the start kept where the source reads them.
+  void keepStartOfStep(Particles<Dim>& p, StepInfo& info);
   void predict(Particles<Dim>& p, double dt);
+  void searchNeighbours(Particles<Dim>& p, StepInfo& info);
+  /// Step 3: pnd* and ⟨∇·u⟩, the divergence kept in the scratch for buildRhs.
+  void computePndStar(Particles<Dim>& p);
+  void detectSurface(Particles<Dim>& p, StepInfo& info);
+  /// Step 5: the unknowns numbered, the matrix and the right-hand side, the coarse operator.
+  void assemblePpe(const Particles<Dim>& p, double dt, StepInfo& info);
   void buildRhs(const Particles<Dim>& p);
   /// Step 6: the PPE solved by PCG from the extrapolated guess; pressures written back (P = 0
   /// off the unknowns, clipped when asked), the previous ones kept, the dummies' set.
@@ -96,7 +105,7 @@ class MpsSolver {
   void pressureGradient(const Particles<Dim>& p);
   void correct(Particles<Dim>& p, double dt);
   void collide(Particles<Dim>& p, double dt);
-  void shift(Particles<Dim>& p, double dt);
+  void shift(Particles<Dim>& p, double dt, StepInfo& info);
   void findMirrors(const Particles<Dim>& p);
   bool refreshNeighbours(Particles<Dim>& p);
   void sortByCell(Particles<Dim>& p);
@@ -123,8 +132,7 @@ class MpsSolver {
   bool extrapolate_guess_;
   bool wall_surface_by_pnd_;     // method.wall_surface = "pnd"
   bool clip_negative_pressure_;  // method.negative_pressure = "clip"
-  double dt_ = 0.0;
-  double time_ = 0.0;  // simulated time at the start of the next step
+  double time_ = 0.0;            // simulated time at the start of the next step
   double gravity_ramp_ = 0.0;
   double ramp_origin_ = 0.0;  // when gravity's ramp starts: −settle time, else 0 [s]
 
@@ -136,6 +144,8 @@ class MpsSolver {
   std::vector<Vec<Dim>> work_vec_;
   std::vector<std::int32_t> unknown_of_, particle_of_;
   std::vector<double> band_penalty_;  // method.surface_band's diagonal term per particle
+  double band_stiffness_ = 0.0;       // its scale: a full lattice's Dirichlet diagonal
+  PpeCoefficients ppe_coefficients_;  // all but the step's compressibility and penalty
   CsrMatrix matrix_;
   std::vector<double> rhs_, x_;
   CgWorkspace cg_;
