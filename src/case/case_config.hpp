@@ -61,6 +61,9 @@ struct ProbeConfig {
   double radius = 2.1;       // pressure: averaging radius in units of l0
   double x = 0.0;            // elevation: probe line
   double width = 1.0;        // elevation: half-width of the strip around x, in units of l0
+  // elevation: "column" (the top of the water column standing on the floor in the strip) or
+  // "highest" (the highest fluid particle in the strip, a droplet included)
+  std::string measure = "column";
   int line = 0;
 };
 

@@ -375,7 +375,7 @@ ProbeConfig readProbe(const TableReader& r) {
   static const std::vector<std::pair<std::string_view, std::vector<std::string_view>>> by_type = {
       {"force", {"body", "region"}},
       {"pressure", {"point", "from", "radius"}},
-      {"elevation", {"x", "width"}},
+      {"elevation", {"x", "width", "measure"}},
       {"volume", {"region"}},
       {"front", {}}};
   ProbeConfig p;
@@ -406,6 +406,7 @@ ProbeConfig readProbe(const TableReader& r) {
   } else if (p.type == "elevation") {
     p.x = r.requiredNumber("x", toml_reader::coordinateRange());
     p.width = r.number("width", p.width, in(0.0, ProbeConfig::kMaxRadius, "(]"));
+    p.measure = r.choice("measure", p.measure, {"column", "highest"});
   } else if (p.type == "volume") {
     r.required("region");
     readRegion(r, p);

@@ -126,7 +126,10 @@ void writeProbe(std::ostream& os, const ProbeConfig& p) {
        << "from = " << str(p.from) << "\n"
        << "radius = " << num(p.radius) << "\n";
   }
-  if (p.type == "elevation") os << "x = " << num(p.x) << "\nwidth = " << num(p.width) << "\n";
+  if (p.type == "elevation") {
+    os << "x = " << num(p.x) << "\nwidth = " << num(p.width) << "\n"
+       << "measure = " << str(p.measure) << "\n";
+  }
   if ((p.type == "force" && p.has_region) || p.type == "volume") {
     os << "region = " << rectangle(p.region_min, p.region_max) << "\n";
   }

@@ -106,24 +106,53 @@ class PressureProbe : public Probe<Dim> {
   double radius_;
 };
 
-/// η = highest fluid particle centre + l0/2 within |x − x_p| ≤ width·l0 (absolute y);
-/// 0 when the strip holds no fluid.
+/// The free-surface elevation on the vertical line x = x_p, from the fluid particles in the
+/// strip |x − x_p| ≤ width·l0 (absolute y; 0 when the strip holds no water):
+///  - "column": the top of the water column that stands on the floor, as a wave gauge reads
+///    it. The strip's fluid centres, sorted upwards from the lowest, belong to one column
+///    while each is within kColumnGap of the one below it (a row is l0 apart, so a missing
+///    particle does not break it); η = the last one + l0/2. The column stands on the floor
+///    when its lowest particle is within kColumnGap of the strip's highest solid face below it
+///    (wall or dummy centre + l0/2), or when no solid lies below; else the strip holds only
+///    spray over a dry floor and η = 0. A droplet or a jet above the column is not water
+///    standing at the gauge, and is not read.
+///  - "highest": the highest fluid centre + l0/2, spray included (the first gauge's reading).
 template <int Dim>
 class ElevationProbe : public Probe<Dim> {
  public:
+  static constexpr double kColumnGap = 2.0;  // [l0]
+
   ElevationProbe(const ProbeConfig& c, double l0)
-      : Probe<Dim>(c.name), x_(c.x), half_(c.width * l0), l0_(l0) {}
+      : Probe<Dim>(c.name),
+        x_(c.x),
+        half_(c.width * l0),
+        l0_(l0),
+        highest_(c.measure == "highest") {}
   std::vector<std::string> columns() const override { return {"eta [m]"}; }
   std::vector<double> sample(const Particles<Dim>& p) const override {
-    double top = std::numeric_limits<double>::lowest();
+    ys_.clear();
     for (std::size_t i = 0; i < p.size(); ++i)
       if (p.kind[i] == Kind::fluid && std::abs(p.position[i][0] - x_) <= half_)
-        top = std::max(top, p.position[i][1]);
-    return {top == std::numeric_limits<double>::lowest() ? 0.0 : top + 0.5 * l0_};
+        ys_.push_back(p.position[i][1]);
+    if (ys_.empty()) return {0.0};
+    std::sort(ys_.begin(), ys_.end());
+    if (highest_) return {ys_.back() + 0.5 * l0_};
+    const double gap = kColumnGap * l0_;
+    double floor = std::numeric_limits<double>::lowest();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.kind[i] != Kind::fluid && std::abs(p.position[i][0] - x_) <= half_ &&
+          p.position[i][1] < ys_.front())
+        floor = std::max(floor, p.position[i][1] + 0.5 * l0_);
+    if (floor != std::numeric_limits<double>::lowest() && ys_.front() - floor > gap) return {0.0};
+    std::size_t top = 0;
+    while (top + 1 < ys_.size() && ys_[top + 1] - ys_[top] <= gap) ++top;
+    return {ys_[top] + 0.5 * l0_};
   }
 
  private:
   double x_, half_, l0_;
+  bool highest_;
+  mutable std::vector<double> ys_;  // the strip's fluid heights, kept between samples
 };
 
 /// V = (fluid particles in the region) × the volume of one particle as generated, `cell`

@@ -147,6 +147,7 @@ name = "wave_wp0"
 type = "elevation"
 x = 0.7
 width = 1.5
+measure = "highest"
 
 [[probe]]
 name = "volume_r0"
@@ -248,6 +249,7 @@ inline void expectEqualCases(const CaseConfig& a, const CaseConfig& b) {
     EXPECT_EQ(p.radius, q.radius);
     EXPECT_EQ(p.x, q.x);
     EXPECT_EQ(p.width, q.width);
+    EXPECT_EQ(p.measure, q.measure);
   }
 }
 

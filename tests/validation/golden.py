@@ -65,7 +65,10 @@ def run_case(exe, work, name, case, sets):
     cmd = [exe, "run", os.path.join(ROOT, case), "--out", out, "--threads", "2", "--overwrite"]
     for s in sets:
         cmd += ["--set", s]
-    r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    # Passive waiting: beside other work, spinning OpenMP threads that share a core crawl
+    # (the results do not depend on it: every loop is deterministic).
+    env = dict(os.environ, OMP_WAIT_POLICY="PASSIVE")
+    r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
     if r.returncode != 0:
         print(r.stdout[-4000:])
         raise SystemExit(f"FAIL: {' '.join(cmd)} exited {r.returncode}")

@@ -87,6 +87,39 @@ TEST(Probes, VolumeElevationAndFront) {
   EXPECT_NEAR(createProbe<2>(fr, c)->sample(p)[0], 0.1, 1e-12);
 }
 
+// The wave gauge reads the water column, not the spray (probe.measure, docs/case-format.md).
+// The probe case's still water is 0.04 m deep on l0 = 5 mm (rows at 2.5 ... 37.5 mm); a
+// droplet added 5 l0 above its surface, centre at 0.04 + 4.5 l0 = 0.0625 m, is read by
+// "highest" (0.0625 + l0/2 = 0.065 m) and not by "column" (0.04 m). A particle 1.5 l0 above
+// the top row (within the column's gap of 2 l0) belongs to the column; without the water a
+// droplet over the dry floor reads 0.
+TEST(Probes, TheColumnGaugeReadsTheWaterNotTheSpray) {
+  const auto c = probeCase();
+  Particles<2> p = buildParticles(c);
+  ProbeConfig column = probe("elevation");
+  column.x = 0.03;
+  ProbeConfig highest = column;
+  highest.measure = "highest";
+  EXPECT_NEAR(createProbe<2>(column, c)->sample(p)[0], 0.04, 1e-12);
+  EXPECT_NEAR(createProbe<2>(highest, c)->sample(p)[0], 0.04, 1e-12);
+
+  Particles<2> spray = p;
+  spray.add(Vec<2>(0.0325, 0.0625), Kind::fluid, -1);
+  EXPECT_NEAR(createProbe<2>(column, c)->sample(spray)[0], 0.04, 1e-12);
+  EXPECT_NEAR(createProbe<2>(highest, c)->sample(spray)[0], 0.065, 1e-12);
+
+  Particles<2> crest = p;  // 7.5 mm above the top row's 37.5 mm: one column
+  crest.add(Vec<2>(0.0325, 0.045), Kind::fluid, -1);
+  EXPECT_NEAR(createProbe<2>(column, c)->sample(crest)[0], 0.0475, 1e-12);
+
+  Particles<2> dry;  // the tank's floor under the gauge and one droplet 30 mm above it
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.kind[i] != Kind::fluid) dry.add(p.position[i], p.kind[i], p.body[i]);
+  dry.add(Vec<2>(0.0325, 0.0325), Kind::fluid, -1);
+  EXPECT_EQ(createProbe<2>(column, c)->sample(dry)[0], 0.0);
+  EXPECT_NEAR(createProbe<2>(highest, c)->sample(dry)[0], 0.035, 1e-12);
+}
+
 // A particle of the hexagonal rows stands for a h of fluid: the whole box's volume is W H less
 // the one particle each odd row lacks (16 a h, 0.43 % of it).
 TEST(Probes, VolumeCountsTheHexagonalRowsParticleArea) {
