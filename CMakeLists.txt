@@ -62,16 +62,19 @@ add_library(greenmps_core
   src/case/green_water.cpp
   src/case/overrides.cpp
   src/case/toml_reader.cpp
+  src/run/atomic_file.cpp
   src/run/bench.cpp
   src/run/checkpoint.cpp
   src/run/diagnose.cpp
   src/run/estimate.cpp
   src/run/folder_lock.cpp
-  src/run/output.cpp
   src/run/probes.cpp
+  src/run/provenance.cpp
   src/run/resume.cpp
   src/run/run.cpp
   src/run/run_guards.cpp
+  src/run/series.cpp
+  src/run/vtu.cpp
   src/study/report.cpp
   src/study/study.cpp
   src/study/study_run.cpp

@@ -20,10 +20,10 @@
 #include "run/bench.hpp"
 #include "run/checkpoint.hpp"
 #include "run/estimate.hpp"
-#include "run/output.hpp"
 #include "run/probes.hpp"
 #include "run/resume.hpp"
 #include "run/run.hpp"
+#include "run/vtu.hpp"
 #include "study/study.hpp"
 #include "version.hpp"
 

@@ -9,6 +9,7 @@
 
 #include "run/checkpoint.hpp"
 #include "run/probes.hpp"
+#include "run/provenance.hpp"
 
 namespace greenmps {
 

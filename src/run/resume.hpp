@@ -11,7 +11,7 @@
 
 #include "case/case_config.hpp"
 #include "run/checkpoint.hpp"
-#include "run/output.hpp"
+#include "run/series.hpp"
 
 namespace greenmps {
 

@@ -14,6 +14,7 @@
 #include "case/case_writer.hpp"
 #include "case/geometry.hpp"
 #include "mps/parallel.hpp"
+#include "run/atomic_file.hpp"
 #include "run/diagnose.hpp"
 #include "run/resume.hpp"
 #include "run/run_loop.hpp"

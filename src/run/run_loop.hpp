@@ -1,5 +1,6 @@
 // Internal to the run (not an interface of the library): RunLoop, which src/run/run.cpp (opening,
-// schedule, outputs, closing) and src/run/run_guards.cpp (settling, the guards on every step) share.
+// schedule, outputs, closing) and src/run/run_guards.cpp (settling, the guards on every step)
+// share.
 #pragma once
 
 #include <atomic>
@@ -14,9 +15,11 @@
 #include "mps/solver.hpp"
 #include "run/checkpoint.hpp"
 #include "run/folder_lock.hpp"
-#include "run/output.hpp"
 #include "run/probes.hpp"
+#include "run/provenance.hpp"
 #include "run/run.hpp"
+#include "run/series.hpp"
+#include "run/vtu.hpp"
 
 namespace greenmps::run_detail {
 

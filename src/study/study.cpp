@@ -16,7 +16,7 @@
 #include "case/case_writer.hpp"
 #include "case/toml_reader.hpp"
 #include "run/checkpoint.hpp"
-#include "run/output.hpp"
+#include "run/provenance.hpp"
 
 namespace greenmps {
 

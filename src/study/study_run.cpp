@@ -21,11 +21,12 @@
 
 #include "case/case_loader.hpp"
 #include "case/geometry.hpp"
+#include "run/atomic_file.hpp"
 #include "run/checkpoint.hpp"
 #include "run/estimate.hpp"
 #include "run/folder_lock.hpp"
-#include "run/output.hpp"
 #include "run/probes.hpp"
+#include "run/provenance.hpp"
 #include "run/resume.hpp"
 #include "study/study.hpp"
 #include "version.hpp"

@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <string>
 
-#include "run/output.hpp"
+#include "run/vtu.hpp"
 
 int main(int argc, char** argv) {
   if (argc != 3 && argc != 4) {

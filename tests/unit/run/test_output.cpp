@@ -1,5 +1,6 @@
-// Run-folder writers (run/output.hpp): CSV text, flush-on-write, .pvd index, provenance.json,
-// and VTU files read back by a small independent parser of the appended-binary layout.
+// Run-folder writers (run/vtu.hpp, run/series.hpp, run/provenance.hpp): CSV text, flush-on-write,
+// .pvd index, provenance.json, and VTU files read back by a small independent parser of the
+// appended-binary layout.
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -15,7 +16,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "run/output.hpp"
+#include "run/provenance.hpp"
+#include "run/series.hpp"
+#include "run/vtu.hpp"
 
 namespace greenmps {
 namespace {
