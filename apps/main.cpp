@@ -155,7 +155,7 @@ int checkVerb(const std::string& case_path, const std::vector<std::string>& over
                                     (dir.string() + "-check") + ")");
   }
   const greenmps::ResourceEstimate e = guardResources(config, guard);
-  const greenmps::Particles<2> p = greenmps::buildParticles(config);
+  const greenmps::Particles<2> p = greenmps::buildParticles<2>(config);
   greenmps::checkProbesCanMeasure(config, p, greenmps::guardBox(config, p));
   const greenmps::ParticleCounts c = greenmps::countParticles(p);
   const double l0 = config.particles.spacing;

@@ -48,7 +48,8 @@ void addShapeBounds(const Shape& s, double pad, Box& box) {
 
 }  // namespace
 
-void jitterFluid(Particles<2>& p, double amplitude, int seed) {
+template <int Dim>
+void jitterFluid(Particles<Dim>& p, double amplitude, int seed) {
   // std::mt19937_64's sequence is fixed by the standard, the uniform variate is made from
   // its raw output here (std::uniform_real_distribution is library-specific) with exact
   // operations, and the displacement is added with one correctly rounded std::fma (a
@@ -60,38 +61,47 @@ void jitterFluid(Particles<2>& p, double amplitude, int seed) {
   };
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.kind[i] != Kind::fluid) continue;
-    for (int d = 0; d < 2; ++d) p.position[i][d] = std::fma(amplitude, uniform(), p.position[i][d]);
+    for (int d = 0; d < Dim; ++d)
+      p.position[i][d] = std::fma(amplitude, uniform(), p.position[i][d]);
   }
 }
 
-BuiltBounds builtBounds(const Particles<2>& p, int body, double l0) {
+template <int Dim>
+BuiltBounds<Dim> builtBounds(const Particles<Dim>& p, int body, double l0) {
   constexpr double inf = std::numeric_limits<double>::infinity();
-  BuiltBounds b{{inf, inf}, {-inf, -inf}};
+  BuiltBounds<Dim> b;
+  b.min.fill(inf);
+  b.max.fill(-inf);
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.body[i] != body || p.kind[i] == Kind::fluid) continue;
-    for (int d = 0; d < 2; ++d) {
+    for (int d = 0; d < Dim; ++d) {
       b.min[d] = std::min(b.min[d], p.position[i][d] - 0.5 * l0);
       b.max[d] = std::max(b.max[d], p.position[i][d] + 0.5 * l0);
     }
   }
   if (!std::isfinite(b.min[0])) {
-    constexpr double nan = std::numeric_limits<double>::quiet_NaN();
-    b = {{nan, nan}, {nan, nan}};
+    b.min.fill(std::numeric_limits<double>::quiet_NaN());
+    b.max.fill(std::numeric_limits<double>::quiet_NaN());
   }
   return b;
 }
 
-GreenWaterAsBuilt greenWaterAsBuilt(const CaseConfig& config, const Particles<2>& p) {
+template <int Dim>
+GreenWaterAsBuilt greenWaterAsBuilt(const CaseConfig& config, const Particles<Dim>& p) {
   constexpr double nan = std::numeric_limits<double>::quiet_NaN();
   const double l0 = config.particles.spacing;
   auto bounds = [&](const std::string& name) {
     const int b = config.bodyIndex(name);
-    return b >= 0 ? builtBounds(p, b, l0) : BuiltBounds{{nan, nan}, {nan, nan}};
+    if (b >= 0) return builtBounds(p, b, l0);
+    BuiltBounds<Dim> none;
+    none.min.fill(nan);
+    none.max.fill(nan);
+    return none;
   };
-  const BuiltBounds structure = bounds("structure");
+  const BuiltBounds<Dim> structure = bounds("structure");
   GreenWaterAsBuilt built{structure.max[1], nan, nan};
   if (!config.green_water || config.green_water->protection.type == "none") return built;
-  const BuiltBounds b = bounds("protection");
+  const BuiltBounds<Dim> b = bounds("protection");
   if (config.green_water->protection.orientation == "vertical") {
     built.protection_length = b.max[1] - built.deck_height;
     built.protection_thickness = b.max[0] - b.min[0];
@@ -102,17 +112,26 @@ GreenWaterAsBuilt greenWaterAsBuilt(const CaseConfig& config, const Particles<2>
   return built;
 }
 
-BuiltBounds guardBox(const CaseConfig& config, const Particles<2>& p) {
+template <int Dim>
+BuiltBounds<Dim> guardBox(const CaseConfig& config, const Particles<Dim>& p) {
+  static_assert(Dim == 2, "[domain]'s bounds are 2D points (3D: issue 44)");
   if (config.domain.has_bounds) return {config.domain.min, config.domain.max};
-  Point2 lo{1e300, 1e300}, hi{-1e300, -1e300};
+  BuiltBounds<Dim> box;
+  box.min.fill(1e300);
+  box.max.fill(-1e300);
   for (const auto& x : p.position) {
-    for (int d = 0; d < 2; ++d) {
-      lo[d] = std::min(lo[d], x[d]);
-      hi[d] = std::max(hi[d], x[d]);
+    for (int d = 0; d < Dim; ++d) {
+      box.min[d] = std::min(box.min[d], x[d]);
+      box.max[d] = std::max(box.max[d], x[d]);
     }
   }
-  const double margin = 0.5 * std::max(hi[0] - lo[0], hi[1] - lo[1]);
-  return {{lo[0] - margin, lo[1] - margin}, {hi[0] + margin, hi[1] + margin}};
+  double margin = 0.0;
+  for (int d = 0; d < Dim; ++d) margin = std::max(margin, 0.5 * (box.max[d] - box.min[d]));
+  for (int d = 0; d < Dim; ++d) {
+    box.min[d] -= margin;
+    box.max[d] += margin;
+  }
+  return box;
 }
 
 bool shapeContains(const Shape& s, double x, double y, double l0, int layers) {
@@ -313,7 +332,9 @@ SolverSetup solverSetup(const CaseConfig& config) {
 template SolverSetup solverSetup<2>(const CaseConfig&);
 template SolverSetup solverSetup<3>(const CaseConfig&);
 
-Particles<2> buildParticles(const CaseConfig& config) {
+template <int Dim>
+Particles<Dim> buildParticles(const CaseConfig& config) {
+  static_assert(Dim == 2, "the case format's shapes are 2D (3D: issue 44)");
   const int layers = config.particles.wall_layers;
   const Lattice lat = latticeOver(config);
   const std::vector<std::int32_t> solid = solidNodes(config, lat);
@@ -357,5 +378,13 @@ Particles<2> buildParticles(const CaseConfig& config) {
                           " m (it is thinner than l0 or covered by a body)");
   return p;
 }
+
+template Particles<2> buildParticles<2>(const CaseConfig&);
+template void jitterFluid<2>(Particles<2>&, double, int);
+template void jitterFluid<3>(Particles<3>&, double, int);
+template BuiltBounds<2> builtBounds<2>(const Particles<2>&, int, double);
+template BuiltBounds<3> builtBounds<3>(const Particles<3>&, int, double);
+template GreenWaterAsBuilt greenWaterAsBuilt<2>(const CaseConfig&, const Particles<2>&);
+template BuiltBounds<2> guardBox<2>(const CaseConfig&, const Particles<2>&);
 
 }  // namespace greenmps

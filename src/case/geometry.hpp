@@ -1,6 +1,7 @@
 // Builds the initial particles of a case on a square lattice of spacing l0 (2D).
 #pragma once
 
+#include <array>
 #include <stdexcept>
 #include <string>
 
@@ -28,7 +29,9 @@ class GeometryError : public std::runtime_error {
 /// the force probes integrate. With particles.packing = "hexagonal" the fluid boxes are
 /// filled with fitHexagonalRows (packing.hpp) instead of the lattice's nodes. With
 /// particles.jitter > 0 the fluid particles are then displaced (jitterFluid).
-Particles<2> buildParticles(const CaseConfig& config);
+/// Explicitly instantiated for 2: the case format's shapes are 2D (3D is issue 44).
+template <int Dim>
+Particles<Dim> buildParticles(const CaseConfig& config);
 
 /// The lattice a case's fluid is generated on, whose sums give pnd0 and λ0: the square
 /// lattice of l0, or with particles.packing = "hexagonal" the rows fitted to its first fluid
@@ -48,15 +51,18 @@ SolverSetup solverSetup(const CaseConfig& config);
 /// Displaces every fluid particle by a vector uniform in [−amplitude, amplitude) per
 /// coordinate [m], drawn in particle order from std::mt19937_64 seeded with `seed`: the same
 /// seed gives the same particles on any platform, another seed another ensemble member.
-void jitterFluid(Particles<2>& p, double amplitude, int seed);
+template <int Dim>
+void jitterFluid(Particles<Dim>& p, double amplitude, int seed);
 
 /// The box body `body` fills as built: the bounds of its wall and dummy particles widened by
 /// l0/2, i.e. each face of its shapes on the nearest lattice line (a deck at 0.125 m is built
 /// at 0.1275 m with l0 = 7.5 mm). NaN bounds when the body has no particle.
+template <int Dim>
 struct BuiltBounds {
-  Point2 min, max;
+  std::array<double, Dim> min, max;
 };
-BuiltBounds builtBounds(const Particles<2>& p, int body, double l0);
+template <int Dim>
+BuiltBounds<Dim> builtBounds(const Particles<Dim>& p, int body, double l0);
 
 /// A green-water case's deck and protection as built (builtBounds of the bodies "structure"
 /// and "protection"): the deck's surface, and the protection's length lb (up from the deck
@@ -66,11 +72,13 @@ BuiltBounds builtBounds(const Particles<2>& p, int body, double l0);
 struct GreenWaterAsBuilt {
   double deck_height, protection_length, protection_thickness;
 };
-GreenWaterAsBuilt greenWaterAsBuilt(const CaseConfig& config, const Particles<2>& p);
+template <int Dim>
+GreenWaterAsBuilt greenWaterAsBuilt(const CaseConfig& config, const Particles<Dim>& p);
 
 /// The guard box of a run: [domain] when given, else the initial particles' bounding box
 /// padded by half its largest side. A fluid particle that leaves it is removed.
-BuiltBounds guardBox(const CaseConfig& config, const Particles<2>& p);
+template <int Dim>
+BuiltBounds<Dim> guardBox(const CaseConfig& config, const Particles<Dim>& p);
 
 /// True if point (x, y) is inside the shape (tank: inside its walls, up to max.y, within
 /// `layers` l0 of the interior).

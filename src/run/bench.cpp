@@ -300,7 +300,7 @@ int runBench(const BenchOptions& o) {
   sets.insert(sets.end(), o.overrides.begin(), o.overrides.end());
   const CaseConfig config = loadCase(file, sets);
 
-  Particles<2> p = buildParticles(config);
+  Particles<2> p = buildParticles<2>(config);
   MpsSolver<2> solver(solverSetup<2>(config));
   solver.initialize(p);
   const StepRecord r = timeSteps(config, p, solver, dt, o.steps);

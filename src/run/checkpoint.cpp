@@ -32,7 +32,6 @@ constexpr char kMagic[8] = {'G', 'M', 'P', 'S', 'C', 'K', 'P', 'T'};
 // that pressure taken as the current one, so their first step's guess is the plain one.
 constexpr std::uint32_t kVersion = 4;
 constexpr std::uint32_t kOldestReadable = 3;
-constexpr std::uint32_t kDim = 2;
 constexpr std::size_t kHeaderBytes =
     sizeof kMagic + 2 * sizeof(std::uint32_t) + sizeof(std::uint64_t);
 
@@ -141,8 +140,9 @@ std::vector<T> getVector(Reader& r) {
   return v;
 }
 
-std::string encode(const CaseConfig& config, const RunState& state, const Particles<2>& particles,
-                   const std::vector<Vec<2>>& list_origin, const CoarseOperatorState& coarse) {
+template <int Dim>
+std::string encode(const CaseConfig& config, const RunState& state, const Particles<Dim>& particles,
+                   const std::vector<Vec<Dim>>& list_origin, const CoarseOperatorState& coarse) {
   Writer payload;
   const std::string text = checkpointCaseText(config);
   payload.putString(config.name);
@@ -153,7 +153,7 @@ std::string encode(const CaseConfig& config, const RunState& state, const Partic
   payload.put<std::uint64_t>(particles.owned);
   payload.put<std::uint64_t>(particles.ghost);
   // forEachField has no const overload; it is only read here.
-  auto& p = const_cast<Particles<2>&>(particles);
+  auto& p = const_cast<Particles<Dim>&>(particles);
   p.forEachField([&](const char* name, auto& field) {
     using T = typename std::decay_t<decltype(field)>::value_type;
     payload.putString(name);
@@ -163,7 +163,8 @@ std::string encode(const CaseConfig& config, const RunState& state, const Partic
   });
   payload.putString("list_origin");
   payload.put<std::uint64_t>(list_origin.size());
-  payload.putRaw(static_cast<const void*>(list_origin.data()), list_origin.size() * sizeof(Vec<2>));
+  payload.putRaw(static_cast<const void*>(list_origin.data()),
+                 list_origin.size() * sizeof(Vec<Dim>));
   payload.putString("coarse");
   payload.put<std::int64_t>(coarse.age);
   putVector(payload, coarse.lo);
@@ -175,14 +176,15 @@ std::string encode(const CaseConfig& config, const RunState& state, const Partic
   Writer file;
   file.putRaw(kMagic, sizeof kMagic);
   file.put(kVersion);
-  file.put(kDim);
+  file.put(static_cast<std::uint32_t>(Dim));
   file.put<std::uint64_t>(payload.bytes().size());
   file.putRaw(payload.bytes().data(), payload.bytes().size());
   file.put(fnv1a(payload.bytes().data(), payload.bytes().size()));
   return std::move(file.bytes());
 }
 
-Checkpoint decode(const std::string& bytes, const fs::path& file) {
+template <int Dim>
+Checkpoint<Dim> decode(const std::string& bytes, const fs::path& file) {
   const std::string where = file.string() + ": ";
   if (bytes.size() < kHeaderBytes + sizeof(std::uint64_t) ||
       std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0)
@@ -197,7 +199,8 @@ Checkpoint decode(const std::string& bytes, const fs::path& file) {
                           " to " + std::to_string(kVersion) +
                           " (written by another greenmps build: finish the run with that "
                           "build, or run it again from the start without --resume)");
-  if (dim != kDim) throw CheckpointError(where + "a " + std::to_string(dim) + "D checkpoint");
+  if (dim != static_cast<std::uint32_t>(Dim))
+    throw CheckpointError(where + "a " + std::to_string(dim) + "D checkpoint");
   if (size != bytes.size() - kHeaderBytes - sizeof(std::uint64_t))
     throw CheckpointError(where + "truncated or damaged (size mismatch)");
   std::uint64_t checksum;
@@ -206,7 +209,7 @@ Checkpoint decode(const std::string& bytes, const fs::path& file) {
     throw CheckpointError(where + "damaged (checksum mismatch)");
 
   Reader r(bytes, kHeaderBytes, kHeaderBytes + size, file);
-  Checkpoint c;
+  Checkpoint<Dim> c;
   c.file = file;
   c.case_name = r.getString();
   const auto case_hash = r.get<std::uint64_t>();
@@ -240,8 +243,8 @@ Checkpoint decode(const std::string& bytes, const fs::path& file) {
   if (r.getString() != "list_origin" || r.get<std::uint64_t>() != n)
     throw CheckpointError(where + "the neighbour lists' positions do not match the particles");
   c.list_origin.resize(n);
-  std::memcpy(static_cast<void*>(c.list_origin.data()), r.take(n * sizeof(Vec<2>)),
-              n * sizeof(Vec<2>));
+  std::memcpy(static_cast<void*>(c.list_origin.data()), r.take(n * sizeof(Vec<Dim>)),
+              n * sizeof(Vec<Dim>));
   if (r.getString() != "coarse") throw CheckpointError(where + "no coarse operator section");
   const auto age = r.get<std::int64_t>();
   if (age < 0 || age > std::numeric_limits<int>::max())
@@ -253,7 +256,7 @@ Checkpoint decode(const std::string& bytes, const fs::path& file) {
   c.coarse.outer = getVector<std::int32_t>(r);
   c.coarse.inner = getVector<std::int32_t>(r);
   c.coarse.values = getVector<double>(r);
-  const std::string problem = coarseStateProblem(c.coarse, static_cast<int>(kDim));
+  const std::string problem = coarseStateProblem(c.coarse, Dim);
   if (!problem.empty())
     throw CheckpointError(where + "damaged coarse operator section (" + problem + ")");
   if (!r.done()) throw CheckpointError(where + "unexpected data after the particle fields");
@@ -287,8 +290,9 @@ std::string checkpointCaseText(const CaseConfig& config) {
   return caseIdentityText(c);
 }
 
+template <int Dim>
 void writeCheckpoint(const fs::path& dir, const CaseConfig& config, const RunState& state,
-                     const Particles<2>& particles, const std::vector<Vec<2>>& list_origin,
+                     const Particles<Dim>& particles, const std::vector<Vec<Dim>>& list_origin,
                      const CoarseOperatorState& coarse) {
   if (list_origin.size() != particles.size())
     throw CheckpointError(dir.string() + ": " + std::to_string(list_origin.size()) +
@@ -330,10 +334,11 @@ void writeCheckpoint(const fs::path& dir, const CaseConfig& config, const RunSta
   fsyncPath(dir, O_RDONLY | O_DIRECTORY);
 }
 
-Checkpoint readCheckpointFile(const fs::path& file) {
+template <int Dim>
+Checkpoint<Dim> readCheckpointFile(const fs::path& file) {
   std::error_code ec;
   if (!fs::exists(file, ec)) throw CheckpointError(file.string() + ": no such file");
-  return decode(readAll(file), file);
+  return decode<Dim>(readAll(file), file);
 }
 
 bool hasCheckpoint(const fs::path& dir) {
@@ -341,11 +346,12 @@ bool hasCheckpoint(const fs::path& dir) {
   return fs::exists(dir / "state.bin", ec) || fs::exists(dir / "previous.bin", ec);
 }
 
-Checkpoint readCheckpoint(const fs::path& dir) {
+template <int Dim>
+Checkpoint<Dim> readCheckpoint(const fs::path& dir) {
   std::string first_error;
   for (const char* name : {"state.bin", "previous.bin"}) {
     try {
-      return readCheckpointFile(dir / name);
+      return readCheckpointFile<Dim>(dir / name);
     } catch (const CheckpointError& e) {
       if (first_error.empty()) first_error = e.what();
     }
@@ -353,7 +359,8 @@ Checkpoint readCheckpoint(const fs::path& dir) {
   throw CheckpointError("no usable checkpoint in " + dir.string() + " (" + first_error + ")");
 }
 
-void checkSameCase(const Checkpoint& checkpoint, const CaseConfig& config) {
+template <int Dim>
+void checkSameCase(const Checkpoint<Dim>& checkpoint, const CaseConfig& config) {
   const std::string text = checkpointCaseText(config);
   if (text == checkpoint.case_text) return;
   // A checkpoint of an earlier version lacks the keys added since (whose defaults keep the
@@ -382,5 +389,18 @@ void checkSameCase(const Checkpoint& checkpoint, const CaseConfig& config) {
                         "\"): case-as-run line " + std::to_string(line) + " is \"" + lb +
                         "\", the checkpoint's is \"" + la + "\"");
 }
+
+template void writeCheckpoint<2>(const fs::path&, const CaseConfig&, const RunState&,
+                                 const Particles<2>&, const std::vector<Vec<2>>&,
+                                 const CoarseOperatorState&);
+template Checkpoint<2> readCheckpointFile<2>(const fs::path&);
+template Checkpoint<2> readCheckpoint<2>(const fs::path&);
+template void checkSameCase<2>(const Checkpoint<2>&, const CaseConfig&);
+template void writeCheckpoint<3>(const fs::path&, const CaseConfig&, const RunState&,
+                                 const Particles<3>&, const std::vector<Vec<3>>&,
+                                 const CoarseOperatorState&);
+template Checkpoint<3> readCheckpointFile<3>(const fs::path&);
+template Checkpoint<3> readCheckpoint<3>(const fs::path&);
+template void checkSameCase<3>(const Checkpoint<3>&, const CaseConfig&);
 
 }  // namespace greenmps

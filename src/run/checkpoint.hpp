@@ -43,17 +43,18 @@ struct RunState {
   std::int64_t initial_total = 0, initial_fluid = 0, initial_wall = 0, initial_dummy = 0;
 };
 
-/// What a checkpoint file holds.
+/// What a checkpoint file holds (its header names the dimension; one of another is refused).
+template <int Dim>
 struct Checkpoint {
   std::filesystem::path file;  // the file it was read from
   std::string case_name;
   std::string case_text;  // checkpointCaseText() of the case that wrote it
   RunState state;
-  Particles<2> particles;
+  Particles<Dim> particles;
   // Positions at the last neighbour-list build (MpsSolver::neighbours().origin()): the
   // resumed solver builds its lists there (MpsSolver::restore), so the rebuild schedule and
   // the particle order it sets stay the uninterrupted run's.
-  std::vector<Vec<2>> list_origin;
+  std::vector<Vec<Dim>> list_origin;
   // The two-level preconditioner's kept coarse operator (MpsSolver::coarseState), which the
   // resumed solver goes on with until the step that would set up a new one.
   CoarseOperatorState coarse;
@@ -67,14 +68,16 @@ std::string checkpointCaseText(const CaseConfig& config);
 /// previous state.bin becomes previous.bin, and the temporary is renamed to state.bin (then
 /// the folder is fsync'ed). A crash at any moment leaves at least one complete checkpoint.
 /// Throws CheckpointError on an I/O error.
+template <int Dim>
 void writeCheckpoint(const std::filesystem::path& dir, const CaseConfig& config,
-                     const RunState& state, const Particles<2>& particles,
-                     const std::vector<Vec<2>>& list_origin,
+                     const RunState& state, const Particles<Dim>& particles,
+                     const std::vector<Vec<Dim>>& list_origin,
                      const CoarseOperatorState& coarse = {});
 
 /// Reads DIR/state.bin, or DIR/previous.bin when state.bin is missing or damaged (bad magic,
 /// version, size or checksum). Throws CheckpointError when neither is usable.
-Checkpoint readCheckpoint(const std::filesystem::path& dir);
+template <int Dim>
+Checkpoint<Dim> readCheckpoint(const std::filesystem::path& dir);
 
 /// Whether DIR holds a checkpoint file (state.bin or previous.bin) to resume from; whether it
 /// is usable, readCheckpoint says.
@@ -82,10 +85,12 @@ bool hasCheckpoint(const std::filesystem::path& dir);
 
 /// Reads one checkpoint file (state.bin or previous.bin). Throws CheckpointError when it is
 /// missing or damaged.
-Checkpoint readCheckpointFile(const std::filesystem::path& file);
+template <int Dim>
+Checkpoint<Dim> readCheckpointFile(const std::filesystem::path& file);
 
 /// Throws CheckpointError naming the first differing line when `config` is not the case
 /// that wrote `checkpoint`.
-void checkSameCase(const Checkpoint& checkpoint, const CaseConfig& config);
+template <int Dim>
+void checkSameCase(const Checkpoint<Dim>& checkpoint, const CaseConfig& config);
 
 }  // namespace greenmps

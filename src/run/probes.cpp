@@ -243,14 +243,16 @@ std::string at(const Point2& x) {
   return buf;
 }
 
-bool overlaps(const Point2& lo, const Point2& hi, const BuiltBounds& box) {
+bool overlaps(const Point2& lo, const Point2& hi, const BuiltBounds<2>& box) {
   return lo[0] <= box.max[0] && hi[0] >= box.min[0] && lo[1] <= box.max[1] && hi[1] >= box.min[1];
 }
 
 }  // namespace
 
-void checkProbesCanMeasure(const CaseConfig& config, const Particles<2>& p,
-                           const BuiltBounds& guard) {
+template <int Dim>
+void checkProbesCanMeasure(const CaseConfig& config, const Particles<Dim>& p,
+                           const BuiltBounds<Dim>& guard) {
+  static_assert(Dim == 2, "the probes' points and regions are 2D (3D: issue 44)");
   const double l0 = config.particles.spacing;
   const std::string file = config.sourceName();
   const std::string outside =
@@ -354,6 +356,8 @@ std::string silentProbeHint(const ProbeConfig& c) {
 }
 
 template std::unique_ptr<Probe<2>> createProbe<2>(const ProbeConfig&, const CaseConfig&);
+template void checkProbesCanMeasure<2>(const CaseConfig&, const Particles<2>&,
+                                       const BuiltBounds<2>&);
 template std::unique_ptr<Probe<3>> createProbe<3>(const ProbeConfig&, const CaseConfig&);
 
 }  // namespace greenmps

@@ -41,8 +41,9 @@ std::unique_ptr<Probe<Dim>> createProbe(const ProbeConfig& config, const CaseCon
 /// wholly outside the guard box `guard` (guardBox: the domain, where fluid that leaves it is
 /// removed). `p` is the initial state (walls are fixed). Throws CaseError at the probe's line,
 /// naming where the probe could measure.
-void checkProbesCanMeasure(const CaseConfig& config, const Particles<2>& p,
-                           const BuiltBounds& guard);
+template <int Dim>
+void checkProbesCanMeasure(const CaseConfig& config, const Particles<Dim>& p,
+                           const BuiltBounds<Dim>& guard);
 
 /// What a probe whose series is 0 in every row (after a run) saw nothing of, for the warning
 /// that says so: what can be placed before a run is checked above, but not where the water

@@ -100,9 +100,11 @@ SeriesWriter reopenSeries(const fs::path& path, const std::vector<std::string>& 
 namespace {
 
 /// checkSeriesResumable on every probe's series, for the rows `checkpoint` had written.
-void checkEverySeries(const fs::path& dir, const CaseConfig& config, const Checkpoint& checkpoint) {
+template <int Dim>
+void checkEverySeries(const fs::path& dir, const CaseConfig& config,
+                      const Checkpoint<Dim>& checkpoint) {
   for (const auto& pc : config.probes) {
-    const auto probe = createProbe<2>(pc, config);
+    const auto probe = createProbe<Dim>(pc, config);
     checkSeriesResumable(dir / "series" / (pc.name + ".csv"), probe->columns(),
                          checkpoint.state.samples);
   }
@@ -110,13 +112,14 @@ void checkEverySeries(const fs::path& dir, const CaseConfig& config, const Check
 
 }  // namespace
 
-Checkpoint checkpointToResume(const fs::path& dir, const CaseConfig& config,
-                              std::string* fallback) {
+template <int Dim>
+Checkpoint<Dim> checkpointToResume(const fs::path& dir, const CaseConfig& config,
+                                   std::string* fallback) {
   const fs::path folder = dir / "checkpoint";
   if (!hasCheckpoint(folder))
     throw CheckpointError(dir.string() + " has no checkpoint to resume from (the run stopped " +
                           "before its first, or none was written): --overwrite starts it again");
-  Checkpoint newest = readCheckpoint(folder);
+  Checkpoint<Dim> newest = readCheckpoint<Dim>(folder);
   checkSameCase(newest, config);
   try {
     checkEverySeries(dir, config, newest);
@@ -126,9 +129,9 @@ Checkpoint checkpointToResume(const fs::path& dir, const CaseConfig& config,
     // are fsync'ed); the one before it may still fit them.
     const fs::path previous = folder / "previous.bin";
     if (newest.file == previous) throw;
-    Checkpoint older;
+    Checkpoint<Dim> older;
     try {
-      older = readCheckpointFile(previous);
+      older = readCheckpointFile<Dim>(previous);
       checkSameCase(older, config);
       checkEverySeries(dir, config, older);
     } catch (const CheckpointError&) {
@@ -172,5 +175,7 @@ void removeSnapshotsFrom(const fs::path& vtk, std::int64_t from) {
       fs::remove(entry.path(), ec);
   }
 }
+
+template Checkpoint<2> checkpointToResume<2>(const fs::path&, const CaseConfig&, std::string*);
 
 }  // namespace greenmps

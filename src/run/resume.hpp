@@ -20,8 +20,9 @@ namespace greenmps {
 /// same case, and every probe's series can be cut back to it. When the series end before the
 /// newest checkpoint but fit previous.bin (a power cut: only checkpoints are fsync'ed), that
 /// one, with `*fallback` saying why (left empty otherwise). Throws CheckpointError.
-Checkpoint checkpointToResume(const std::filesystem::path& dir, const CaseConfig& config,
-                              std::string* fallback);
+template <int Dim>
+Checkpoint<Dim> checkpointToResume(const std::filesystem::path& dir, const CaseConfig& config,
+                                   std::string* fallback);
 
 /// Whether `dir` holds a run: its provenance.json, written when a run starts.
 bool holdsRun(const std::filesystem::path& dir);

@@ -61,7 +61,8 @@ bool due(double t, double interval, double dt, std::int64_t& next) {
 
 }  // namespace
 
-RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
+template <int Dim>
+RunLoop<Dim>::RunLoop(const CaseConfig& config, const RunOptions& options)
     : lock_(options.out_dir, kRunFolderLock, "run",
             "wait for it to end, or give this run another --out"),
       config_(config),
@@ -75,12 +76,12 @@ RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
   // particles are built (and the probes checked against them) before an earlier run in the
   // folder is cleared.
   if (options.resume) {
-    resumed_ = checkpointToResume(dir_, config, &resume_note_);
+    resumed_ = checkpointToResume<Dim>(dir_, config, &resume_note_);
     if (!resume_note_.empty())
       std::fprintf(stderr, "greenmps: warning: %s\n", resume_note_.c_str());
   } else {
-    p_ = buildParticles(config_);
-    const BuiltBounds guard = guardBox(config_, p_);
+    p_ = buildParticles<Dim>(config_);
+    const auto guard = guardBox(config_, p_);
     st_.domain_lo = guard.min;
     st_.domain_hi = guard.max;
     checkProbesCanMeasure(config_, p_, guard);
@@ -90,13 +91,16 @@ RunLoop::RunLoop(const CaseConfig& config, const RunOptions& options)
   buildOrRestore();
   writeHeader();
   openSeries();
-  lo_ = Vec<2>(st_.domain_lo[0], st_.domain_lo[1]);
-  hi_ = Vec<2>(st_.domain_hi[0], st_.domain_hi[1]);
+  // The guard box is kept as the case's 2D points (RunState; 3D: issue 44).
+  static_assert(Dim == 2, "RunState's domain box is 2D");
+  lo_ = Vec<Dim>(st_.domain_lo[0], st_.domain_lo[1]);
+  hi_ = Vec<Dim>(st_.domain_hi[0], st_.domain_hi[1]);
   summary_.particles = static_cast<std::size_t>(st_.initial_total);
   summary_.status = "completed";
 }
 
-void RunLoop::openFolder() {
+template <int Dim>
+void RunLoop<Dim>::openFolder() {
   fs::create_directories(dir_ / "series");
   fs::create_directories(dir_ / "vtk");
   fs::create_directories(dir_ / "checkpoint");
@@ -106,7 +110,8 @@ void RunLoop::openFolder() {
   log_.precision(6);
 }
 
-void RunLoop::buildOrRestore() {
+template <int Dim>
+void RunLoop<Dim>::buildOrRestore() {
   if (resumed_) {
     st_ = resumed_->state;
     p_ = std::move(resumed_->particles);
@@ -117,7 +122,7 @@ void RunLoop::buildOrRestore() {
     st_.initial_wall = static_cast<std::int64_t>(c.wall);
     st_.initial_dummy = static_cast<std::int64_t>(c.dummy);
   }
-  solver_.emplace(solverSetup<2>(config_));
+  solver_.emplace(solverSetup<Dim>(config_));
   if (resumed_)
     reinitialize(st_.solver_time, resumed_->list_origin, &resumed_->coarse);
   else  // a settling run starts before t = 0 (settle())
@@ -126,8 +131,9 @@ void RunLoop::buildOrRestore() {
 
 // restore() recomputes pnd and the free-surface flags; keep the checkpoint's (and, after a
 // removal, the step's) so that the state is exactly the uninterrupted run's.
-void RunLoop::reinitialize(double solver_time, const std::vector<Vec<2>>& list_origin,
-                           const CoarseOperatorState* coarse) {
+template <int Dim>
+void RunLoop<Dim>::reinitialize(double solver_time, const std::vector<Vec<Dim>>& list_origin,
+                                const CoarseOperatorState* coarse) {
   const std::vector<double> pnd = p_.pnd;
   const std::vector<std::uint8_t> surface = p_.surface;
   solver_->restore(p_, solver_time, list_origin, coarse);
@@ -135,7 +141,8 @@ void RunLoop::reinitialize(double solver_time, const std::vector<Vec<2>>& list_o
   p_.surface = surface;
 }
 
-void RunLoop::writeHeader() {
+template <int Dim>
+void RunLoop<Dim>::writeHeader() {
   prov_.status = "running";
   prov_.case_file = config_.source_file;
   prov_.case_name = config_.name;
@@ -178,9 +185,10 @@ void RunLoop::writeHeader() {
   flushLog();
 }
 
-void RunLoop::openSeries() {
+template <int Dim>
+void RunLoop<Dim>::openSeries() {
   for (const auto& pc : config_.probes) {
-    probes_.push_back(createProbe<2>(pc, config_));
+    probes_.push_back(createProbe<Dim>(pc, config_));
     const fs::path path = dir_ / "series" / (pc.name + ".csv");
     if (resumed_)
       series_.push_back(reopenSeries(path, probes_.back()->columns(), st_.samples));
@@ -194,20 +202,23 @@ void RunLoop::openSeries() {
   }
 }
 
-void RunLoop::sample(double t) {
+template <int Dim>
+void RunLoop<Dim>::sample(double t) {
   for (std::size_t k = 0; k < probes_.size(); ++k) series_[k].write(t, probes_[k]->sample(p_));
   ++st_.samples;
 }
 
-void RunLoop::snapshot(double t) {
+template <int Dim>
+void RunLoop<Dim>::snapshot(double t) {
   if (!config_.output.vtk) return;
   char name[64];
   std::snprintf(name, sizeof(name), "particles_%06ld.vtu", static_cast<long>(st_.snapshot_index++));
-  writeVtu<2>(dir_ / "vtk" / name, p_, t);
+  writeVtu<Dim>(dir_ / "vtk" / name, p_, t);
   pvd_->add(t, name);
 }
 
-void RunLoop::checkpoint(const char* why) {
+template <int Dim>
+void RunLoop<Dim>::checkpoint(const char* why) {
   try {
     st_.solver_time = solver_->time();
     writeCheckpoint(dir_ / "checkpoint", config_, st_, p_, solver_->neighbours().origin(),
@@ -234,7 +245,8 @@ void RunLoop::checkpoint(const char* why) {
   last_checkpoint_wall_ = omp_get_wtime();
 }
 
-void RunLoop::flushLog() {
+template <int Dim>
+void RunLoop<Dim>::flushLog() {
   log_.flush();
   if (log_) {
     if (log_gap_from_ >= 0.0) {
@@ -257,13 +269,15 @@ void RunLoop::flushLog() {
   log_.clear();
 }
 
-std::string RunLoop::describeFastest() const {
-  const std::size_t i = fastestFluid<2>(p_);
-  return i < p_.size() ? describeParticle<2>(p_, i, l0_, solver_->small().pnd0)
+template <int Dim>
+std::string RunLoop<Dim>::describeFastest() const {
+  const std::size_t i = fastestFluid<Dim>(p_);
+  return i < p_.size() ? describeParticle<Dim>(p_, i, l0_, solver_->small().pnd0)
                        : std::string("no fluid particle");
 }
 
-RunSummary RunLoop::run() {
+template <int Dim>
+RunSummary RunLoop<Dim>::run() {
   g_signal.store(0);
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
@@ -312,7 +326,8 @@ RunSummary RunLoop::run() {
   return summary_;
 }
 
-bool RunLoop::advance() {
+template <int Dim>
+bool RunLoop<Dim>::advance() {
   double dt = tc_.step;
   if (adapt_ && st_.last_speed > 0.0)
     dt = std::max(tc_.step_min, std::min(tc_.step, tc_.courant_max * l0_ / st_.last_speed));
@@ -330,10 +345,10 @@ bool RunLoop::advance() {
   if (config_.output.log_every_step) {
     // Where the largest speed is: a still-water run's motion or a blow-up's start is then
     // found in the log, not only in the snapshots (one more pass over the particles).
-    const std::size_t fastest = fastestFluid<2>(p_);
-    const Vec<2> at = fastest < p_.size()
-                          ? p_.position[fastest]
-                          : Vec<2>::Constant(std::numeric_limits<double>::quiet_NaN());
+    const std::size_t fastest = fastestFluid<Dim>(p_);
+    const Vec<Dim> at = fastest < p_.size()
+                            ? p_.position[fastest]
+                            : Vec<Dim>::Constant(std::numeric_limits<double>::quiet_NaN());
     log_ << st_.steps << ' ' << t << ' ' << dt << ' ' << info.ppe_iterations << ' '
          << info.ppe_residual << ' ' << info.unknowns << ' ' << info.surface << ' '
          << info.max_speed << ' ' << info.courant << ' ' << at[0] << ' ' << at[1] << '\n';
@@ -346,7 +361,8 @@ bool RunLoop::advance() {
   return true;
 }
 
-void RunLoop::keepSchedule(double dt) {
+template <int Dim>
+void RunLoop<Dim>::keepSchedule(double dt) {
   const double t = st_.time;
   if (due(t, tc_.output_interval, dt, st_.next_sample)) sample(t);
   if (due(t, tc_.snapshot_interval, dt, st_.next_snapshot)) snapshot(t);
@@ -357,7 +373,8 @@ void RunLoop::keepSchedule(double dt) {
     checkpoint(tc_.checkpoint_interval > 0 ? "schedule" : "wall");
 }
 
-void RunLoop::progress(double now) {
+template <int Dim>
+void RunLoop<Dim>::progress(double now) {
   last_progress_ = now;
   const double t = st_.time;
   const double rate = static_cast<double>(st_.steps - steps_begin_) / (now - steps_wall0_);
@@ -368,7 +385,8 @@ void RunLoop::progress(double now) {
   std::fflush(stderr);
 }
 
-void RunLoop::warnSilentProbes() {
+template <int Dim>
+void RunLoop<Dim>::warnSilentProbes() {
   const std::string file = config_.sourceName();
   for (const ProbeConfig& c : config_.probes) {
     SeriesReadback r;
@@ -390,7 +408,8 @@ void RunLoop::warnSilentProbes() {
   }
 }
 
-void RunLoop::finish(double wall) {
+template <int Dim>
+void RunLoop<Dim>::finish(double wall) {
   if (summary_.status == "failed") {
     log_ << "# run failed: " << summary_.reason << "\n";
     try {
@@ -455,9 +474,12 @@ void RunLoop::finish(double wall) {
   }
 }
 
+template class RunLoop<2>;
+
 }  // namespace run_detail
 
-ParticleCounts countParticles(const Particles<2>& p) {
+template <int Dim>
+ParticleCounts countParticles(const Particles<Dim>& p) {
   ParticleCounts c;
   c.total = p.size();
   c.fluid = p.count(Kind::fluid);
@@ -465,9 +487,12 @@ ParticleCounts countParticles(const Particles<2>& p) {
   c.dummy = p.count(Kind::dummy);
   return c;
 }
+template ParticleCounts countParticles<2>(const Particles<2>&);
+template ParticleCounts countParticles<3>(const Particles<3>&);
 
 RunSummary runCase(const CaseConfig& config, const RunOptions& options) {
-  return run_detail::RunLoop(config, options).run();
+  // 2D: the only dimension the case format has (3D: issue 44).
+  return run_detail::RunLoop<2>(config, options).run();
 }
 
 }  // namespace greenmps

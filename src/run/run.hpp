@@ -51,6 +51,7 @@ RunSummary runCase(const CaseConfig& config, const RunOptions& options);
 struct ParticleCounts {
   std::size_t total = 0, fluid = 0, wall = 0, dummy = 0;
 };
-ParticleCounts countParticles(const Particles<2>& p);
+template <int Dim>
+ParticleCounts countParticles(const Particles<Dim>& p);
 
 }  // namespace greenmps

@@ -16,7 +16,8 @@ namespace greenmps::run_detail {
 namespace {
 
 /// Removes the fluid particles outside [lo, hi]; returns how many (and logs where).
-std::size_t removeOutside(Particles<2>& p, const Vec<2>& lo, const Vec<2>& hi, double time,
+template <int Dim>
+std::size_t removeOutside(Particles<Dim>& p, const Vec<Dim>& lo, const Vec<Dim>& hi, double time,
                           std::ostream& log) {
   std::vector<std::size_t> keep;
   keep.reserve(p.size());
@@ -45,7 +46,8 @@ std::size_t removeOutside(Particles<2>& p, const Vec<2>& lo, const Vec<2>& hi, d
 
 }  // namespace
 
-bool RunLoop::guard(const StepInfo& info, double previous_speed) {
+template <int Dim>
+bool RunLoop<Dim>::guard(const StepInfo& info, double previous_speed) {
   const double t = st_.time;
   if (!info.ppe_converged)
     log_ << "# warning: t=" << t << " s step " << st_.steps << ": PPE did not converge in "
@@ -80,12 +82,14 @@ bool RunLoop::guard(const StepInfo& info, double previous_speed) {
   return removeLeavers(t);
 }
 
-void RunLoop::failNonFinite(const std::string& at) {
+template <int Dim>
+void RunLoop<Dim>::failNonFinite(const std::string& at) {
   fail("non-finite position, velocity or pressure " + at + ": " +
-       describeNonFinite<2>(p_, start_position_));
+       describeNonFinite<Dim>(p_, start_position_));
 }
 
-bool RunLoop::tooManyPpeFailures(const StepInfo& info, const std::string& last) {
+template <int Dim>
+bool RunLoop<Dim>::tooManyPpeFailures(const StepInfo& info, const std::string& last) {
   st_.ppe_failures = info.ppe_converged ? 0 : st_.ppe_failures + 1;
   if (info.ppe_converged || config_.method.ppe_max_failures <= 0 ||
       st_.ppe_failures < config_.method.ppe_max_failures)
@@ -96,13 +100,15 @@ bool RunLoop::tooManyPpeFailures(const StepInfo& info, const std::string& last) 
   return true;
 }
 
-void RunLoop::keepStartPositions() {
+template <int Dim>
+void RunLoop<Dim>::keepStartPositions() {
   start_position_.resize(static_cast<std::size_t>(st_.initial_total));  // by id: the step
   for (std::size_t i = 0; i < p_.size(); ++i)                           // may reorder
     start_position_[static_cast<std::size_t>(p_.id[i])] = p_.position[i];
 }
 
-bool RunLoop::removeLeavers(double t) {
+template <int Dim>
+bool RunLoop<Dim>::removeLeavers(double t) {
   const std::size_t removed = removeOutside(p_, lo_, hi_, t, log_);
   if (removed == 0) return true;
   // Indices moved: the solver's wall mirrors and lists must be rebuilt, exactly as a resumed
@@ -122,7 +128,8 @@ bool RunLoop::removeLeavers(double t) {
 // Nothing is sampled or checkpointed while settling: every file's time axis starts at the
 // settled state, and a checkpoint must hold a time on that axis. A signal here stops the run
 // with no state to resume (a study then runs the member again).
-bool RunLoop::settle() {
+template <int Dim>
+bool RunLoop<Dim>::settle() {
   const long steps = config_.settleSteps();
   if (steps == 0) return true;
   const double dt = tc_.step;
@@ -177,7 +184,7 @@ bool RunLoop::settle() {
   solver_->setTime(0.0);
   settling_ = false;
   steps_wall0_ = omp_get_wtime();
-  const std::size_t fastest = fastestFluid<2>(p_);
+  const std::size_t fastest = fastestFluid<Dim>(p_);
   const double speed = fastest < p_.size() ? p_.velocity[fastest].norm() : 0.0;
   // The run's first step follows the settled motion: "adapt" sizes it, and the speed-jump
   // guard compares it, with the speed left at t = 0 (as after any step of the run).
@@ -193,5 +200,13 @@ bool RunLoop::settle() {
   flushLog();
   return true;
 }
+
+// The members defined here, for RunLoop<2> (run.cpp instantiates the rest).
+template bool RunLoop<2>::guard(const StepInfo&, double);
+template void RunLoop<2>::failNonFinite(const std::string&);
+template bool RunLoop<2>::tooManyPpeFailures(const StepInfo&, const std::string&);
+template void RunLoop<2>::keepStartPositions();
+template bool RunLoop<2>::removeLeavers(double);
+template bool RunLoop<2>::settle();
 
 }  // namespace greenmps::run_detail

@@ -34,7 +34,9 @@ std::string formatDuration(double seconds);
 std::string format(const char* fmt, double a, double b = 0.0);
 
 /// One run of a case into its folder: opening (fresh or resumed), the step loop with its
-/// schedule and guards, and the closing record. runCase() is construct + run().
+/// schedule and guards, and the closing record. runCase() is construct + run(). Templated on
+/// the dimension as the solver is; instantiated for 2, the dimension of the case format.
+template <int Dim>
 class RunLoop {
  public:
   RunLoop(const CaseConfig& config, const RunOptions& options);
@@ -46,7 +48,7 @@ class RunLoop {
   void buildOrRestore();
   void writeHeader();
   void openSeries();
-  void reinitialize(double solver_time, const std::vector<Vec<2>>& list_origin,
+  void reinitialize(double solver_time, const std::vector<Vec<Dim>>& list_origin,
                     const CoarseOperatorState* coarse = nullptr);
   void sample(double t);
   void snapshot(double t);
@@ -102,18 +104,18 @@ class RunLoop {
   const fs::path dir_;
   const double l0_;
   const bool adapt_;
-  std::optional<Checkpoint> resumed_;
+  std::optional<Checkpoint<Dim>> resumed_;
   std::ofstream log_;
   RunState st_;
-  Particles<2> p_;
-  std::optional<MpsSolver<2>> solver_;
+  Particles<Dim> p_;
+  std::optional<MpsSolver<Dim>> solver_;
   Provenance prov_;
-  std::vector<std::unique_ptr<Probe<2>>> probes_;
+  std::vector<std::unique_ptr<Probe<Dim>>> probes_;
   std::vector<SeriesWriter> series_;
   std::optional<PvdIndex> pvd_;
   RunSummary summary_;
-  std::vector<Vec<2>> start_position_;
-  Vec<2> lo_, hi_;
+  std::vector<Vec<Dim>> start_position_;
+  Vec<Dim> lo_, hi_;
   double wall0_ = 0.0, last_progress_ = 0.0, last_checkpoint_wall_ = 0.0;
   double steps_wall0_ = 0.0;  // wall time the steps from t = 0 (or the resume) began
   long settled_steps_ = 0;    // steps of settling this call took

@@ -45,7 +45,7 @@ nlohmann::ordered_json siteDefaults() {
 /// The deck as built of a run folder: its case.toml's particles, the structure's top face.
 nlohmann::ordered_json asBuilt(const std::string& dir) {
   const CaseConfig config = loadCase((fs::path(dir) / "case.toml").string());
-  const Particles<2> p = buildParticles(config);
+  const Particles<2> p = buildParticles<2>(config);
   const GreenWaterAsBuilt built = greenWaterAsBuilt(config, p);
   return {{"deck_height", built.deck_height}};
 }

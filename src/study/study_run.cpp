@@ -156,7 +156,7 @@ void checkMembersCanMeasure(const Study& study, const std::vector<CaseConfig>& c
     if (budget > 0.0 && estimateResources(configs[i]).bytes > budget) continue;
     const StudyMember& m = study.members[i];
     try {
-      const Particles<2> p = buildParticles(configs[i]);
+      const Particles<2> p = buildParticles<2>(configs[i]);
       checkProbesCanMeasure(configs[i], p, guardBox(configs[i], p));
     } catch (const std::runtime_error& e) {  // CaseError (FILE:LINE: …) or GeometryError
       throw CaseError(study.file, m.line, "member " + m.name + ": " + e.what());

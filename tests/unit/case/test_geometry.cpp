@@ -33,7 +33,7 @@ TEST(Geometry, TankCountsLayersAndIds) {
   // Three layers: walls left/right 3 × 12 each, floor 3 × (20 + 6) → 72 + 78 = 150 solid;
   // the layer touching the interior (plus the inner corners) is wall: 12 + 12 + 20 + 2 = 46.
   const auto c = test::tankCase(0.1, 0.04, 0.06, 0.005);
-  const Particles<2> p = buildParticles(c);
+  const Particles<2> p = buildParticles<2>(c);
   EXPECT_EQ(p.count(Kind::fluid), 160u);
   EXPECT_EQ(p.count(Kind::wall) + p.count(Kind::dummy), 150u);
   EXPECT_EQ(p.count(Kind::wall), 46u);
@@ -47,7 +47,7 @@ TEST(Geometry, TankCountsLayersAndIds) {
 
 TEST(Geometry, NoOverlappingParticles) {
   const auto c = test::tankCase(0.1, 0.04, 0.06, 0.005);
-  const Particles<2> p = buildParticles(c);
+  const Particles<2> p = buildParticles<2>(c);
   NeighborList<2> nl(0.005 * 0.999, 0.0);
   nl.build(p);
   EXPECT_EQ(nl.entries(), 0u);  // nothing closer than l0
@@ -58,13 +58,13 @@ TEST(Geometry, JitterMovesOnlyFluidWithinItsAmplitudeAndFollowsTheSeed) {
   // coordinate (exact bound of the uniform draw), walls and dummies untouched, the same
   // particles for the same seed and others for another seed.
   auto c = test::tankCase(0.1, 0.04, 0.06, 0.005);
-  const Particles<2> lattice = buildParticles(c);
+  const Particles<2> lattice = buildParticles<2>(c);
   c.particles.jitter = 0.05;
   c.particles.jitter_seed = 7;
-  const Particles<2> a = buildParticles(c);
-  const Particles<2> b = buildParticles(c);
+  const Particles<2> a = buildParticles<2>(c);
+  const Particles<2> b = buildParticles<2>(c);
   c.particles.jitter_seed = 8;
-  const Particles<2> other = buildParticles(c);
+  const Particles<2> other = buildParticles<2>(c);
   ASSERT_EQ(a.size(), lattice.size());
   const double bound = 0.05 * 0.005;
   double largest = 0.0, mean_x = 0.0;
@@ -110,9 +110,9 @@ TEST(Geometry, JitterMovesOnlyFluidWithinItsAmplitudeAndFollowsTheSeed) {
 // box's sides, summed over the built particles, is the lattice's pnd0.
 TEST(Geometry, HexagonalRowsFillTheBoxAndGiveTheLatticePnd0) {
   auto c = test::tankCase(0.5, 0.12, 0.2, 0.004);
-  const Particles<2> square = buildParticles(c);
+  const Particles<2> square = buildParticles<2>(c);
   c.particles.packing = "hexagonal";
-  const Particles<2> p = buildParticles(c);
+  const Particles<2> p = buildParticles<2>(c);
   const HexagonalRows rows = fitHexagonalRows(0.5, 0.12, 0.004);
   EXPECT_EQ(rows.columns, 116);
   EXPECT_EQ(rows.rows, 32);
@@ -176,7 +176,7 @@ TEST(Geometry, WallFaceAreasSumToWettedLengths) {
   // Face areas point from the body into the interior; summed over the tank they give the
   // interior perimeter: left wall +x·H_top, right wall −x·H_top, floor +y·W.
   const auto c = test::tankCase(0.1, 0.04, 0.06, 0.005);
-  const Particles<2> p = buildParticles(c);
+  const Particles<2> p = buildParticles<2>(c);
   double left = 0, right = 0, floor = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.kind[i] != Kind::wall) continue;
@@ -194,7 +194,7 @@ TEST(Geometry, ThinPlateHasWallOnBothFaces) {
   // A 15 mm plate at l0 = 5 mm standing in the water: 3 nodes thick → wall, dummy, wall.
   auto c = test::tankCase(0.2, 0.1, 0.15, 0.005);
   c.bodies.push_back(boxBody("plate", {0.1, 0.0}, {0.115, 0.08}));
-  const Particles<2> p = buildParticles(c);
+  const Particles<2> p = buildParticles<2>(c);
   int wall_left = 0, wall_right = 0, dummy_mid = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.body[i] != 1 || p.position[i][1] > 0.07 || p.position[i][1] < 0.01) continue;
@@ -210,7 +210,7 @@ TEST(Geometry, ThinPlateHasWallOnBothFaces) {
 
 TEST(Geometry, EmptyFluidRegionIsRefused) {
   auto c = test::tankCase(0.1, 0.001, 0.06, 0.005);  // thinner than l0 / 2
-  EXPECT_THROW(buildParticles(c), GeometryError);
+  EXPECT_THROW(buildParticles<2>(c), GeometryError);
 }
 
 // A body 1e300 m away (a case run with --force past its memory estimate) asks for a lattice of
@@ -220,7 +220,7 @@ TEST(Geometry, ALatticeNoIntegerHoldsIsRefusedWithItsSize) {
   auto c = test::tankCase(0.2, 0.1, 0.15, 0.01);
   c.bodies.push_back(boxBody("far", {1e300, 0.0}, {2e300, 0.1}));
   try {
-    (void)buildParticles(c);
+    (void)buildParticles<2>(c);
     FAIL() << "a lattice of 2e302 columns was built";
   } catch (const GeometryError& e) {
     EXPECT_NE(std::string(e.what()).find("has 2e+302 x"), std::string::npos) << e.what();
@@ -232,7 +232,7 @@ TEST(Geometry, TankOutsideStaysDummyWhenLatticeIsWider) {
   // not wet the tank's outer face, which stays dummy.
   auto c = test::tankCase(0.1, 0.04, 0.06, 0.005);
   c.bodies.push_back(boxBody("post", {0.2, -0.015}, {0.22, 0.03}));
-  const Particles<2> p = buildParticles(c);
+  const Particles<2> p = buildParticles<2>(c);
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.body[i] != 0) continue;
     if (std::abs(p.position[i][0] - 0.1125) < 1e-9 && p.position[i][1] > 0.0) {

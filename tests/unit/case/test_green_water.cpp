@@ -55,7 +55,7 @@ TEST(GreenWater, C4CountsMatchPaperTable3) {
   for (const auto& [resolution, expected] : paper) {
     const CaseConfig c = loadCaseFromString(gwCase(0.300, resolution), "c4.toml");
     EXPECT_DOUBLE_EQ(c.particles.spacing, 0.120 / resolution);
-    const Particles<2> p = buildParticles(c);
+    const Particles<2> p = buildParticles<2>(c);
     std::printf("C4 none h1/l0 = %d: total=%zu fluid=%zu wall=%zu dummy=%zu (paper %.0f)\n",
                 resolution, p.size(), p.count(Kind::fluid), p.count(Kind::wall),
                 p.count(Kind::dummy), expected);
@@ -234,7 +234,7 @@ TEST(GreenWater, EveryProtectionBuildsWithBothFacesWetted) {
     int protection_index = -1;
     const Body& body = bodyNamed(c, "protection", &protection_index);
     ASSERT_EQ(protection_index, 3);
-    const Particles<2> p = buildParticles(c);
+    const Particles<2> p = buildParticles<2>(c);
 
     // Body ids: fluid −1, solid particles in the four bodies; every body present.
     std::vector<std::size_t> per_body(c.bodies.size(), 0);
@@ -401,7 +401,7 @@ TEST(GreenWater, TheDeckIsBuiltOnTheNearestLatticeLine) {
         gwCase(0.3, k.resolution, "deck_height = " + std::to_string(k.deck) + "\n"), "c.toml");
     int structure = -1;
     bodyNamed(c, "structure", &structure);
-    const Particles<2> p = buildParticles(c);
+    const Particles<2> p = buildParticles<2>(c);
     double top = -1.0;
     for (std::size_t i = 0; i < p.size(); ++i)
       if (p.body[i] == structure && p.kind[i] == Kind::wall) top = std::max(top, p.position[i][1]);
@@ -412,7 +412,7 @@ TEST(GreenWater, TheDeckIsBuiltOnTheNearestLatticeLine) {
 }
 
 /// The lattice bounds of a body as built, against the faces expected (to rounding).
-void expectBuilt(const BuiltBounds& b, const std::array<double, 2>& lo,
+void expectBuilt(const BuiltBounds<2>& b, const std::array<double, 2>& lo,
                  const std::array<double, 2>& hi) {
   for (int d = 0; d < 2; ++d) {
     EXPECT_NEAR(b.min[d], lo[d], 1e-12) << "min " << d;
@@ -431,7 +431,7 @@ TEST(GreenWater, TheProtectionIsBuiltFaceByFaceOnTheLattice) {
   int plate = -1, structure = -1;
   bodyNamed(c, "protection", &plate);
   bodyNamed(c, "structure", &structure);
-  const Particles<2> p = buildParticles(c);
+  const Particles<2> p = buildParticles<2>(c);
   const double l0 = c.particles.spacing;
   expectBuilt(builtBounds(p, plate, l0), {0.76125, 0.1425}, {0.79875, 0.150});
   EXPECT_NEAR(builtBounds(p, structure, l0).min[0], 0.79875, 1e-12);
@@ -444,12 +444,12 @@ TEST(GreenWater, TheProtectionIsBuiltFaceByFaceOnTheLattice) {
   // 0.806 = 214.93 l0 -> 215 l0 (tb 2 l0 = 7.5 mm), its top 0.225 = 60 l0 stays (lb 20 l0).
   const CaseConfig v =
       loadCaseFromString(gwCase(0.3, 32, protection("solid", "vertical", 0.075)), "c.toml");
-  const GreenWaterAsBuilt up = greenWaterAsBuilt(v, buildParticles(v));
+  const GreenWaterAsBuilt up = greenWaterAsBuilt(v, buildParticles<2>(v));
   EXPECT_NEAR(up.protection_length, 0.075, 1e-12);
   EXPECT_NEAR(up.protection_thickness, 0.0075, 1e-12);
   // Without a protection only the deck is known.
   const CaseConfig none = loadCaseFromString(gwCase(0.3, 32, ""), "c.toml");
-  const GreenWaterAsBuilt bare = greenWaterAsBuilt(none, buildParticles(none));
+  const GreenWaterAsBuilt bare = greenWaterAsBuilt(none, buildParticles<2>(none));
   EXPECT_NEAR(bare.deck_height, 0.150, 1e-12);
   EXPECT_TRUE(std::isnan(bare.protection_length));
 }
@@ -464,7 +464,7 @@ TEST(GreenWater, AHorizontalProtectionAboveTheDeckLevelIsALip) {
   EXPECT_EQ(c.green_water->protection.level, "above");
   int plate = -1;
   bodyNamed(c, "protection", &plate);
-  const Particles<2> p = buildParticles(c);
+  const Particles<2> p = buildParticles<2>(c);
   const double l0 = c.particles.spacing;
   expectBuilt(builtBounds(p, plate, l0), {0.76125, 0.150}, {0.79875, 0.1575});
   const GreenWaterAsBuilt built = greenWaterAsBuilt(c, p);
@@ -537,7 +537,7 @@ TEST(GreenWater, CaseAsRunIsTheExpandedCase) {
   EXPECT_EQ(again.bodies.size(), c.bodies.size());
   EXPECT_EQ(again.probes.size(), c.probes.size());
   EXPECT_EQ(caseToToml(again), text);
-  EXPECT_EQ(buildParticles(again).size(), buildParticles(c).size());
+  EXPECT_EQ(buildParticles<2>(again).size(), buildParticles<2>(c).size());
 }
 
 }  // namespace

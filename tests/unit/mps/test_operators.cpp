@@ -229,7 +229,7 @@ TEST(FreeSurface, IsolatedParticleIsSurface) {
 TEST(FreeSurface, WaterLineWallParticleIsSurfaceOnlyWithThePndTest) {
   const double l0 = 0.005;
   CaseConfig config = test::tankCase(0.1, 0.04, 0.06, l0);
-  Particles<2> p = buildParticles(config);
+  Particles<2> p = buildParticles<2>(config);
   const double re = 2.1 * l0;
   NeighborList<2> nl(re, 0.0);
   nl.build(p);

@@ -24,7 +24,7 @@ using namespace greenmps;
 namespace {
 struct PpeFixture {
   CaseConfig config = test::tankCase(0.1, 0.04, 0.06, 0.005);
-  Particles<2> p = buildParticles(config);
+  Particles<2> p = buildParticles<2>(config);
   MpsSolver<2> solver{solverSetup<2>(config)};
   PpeFixture() {
     solver.initialize(p);
@@ -286,7 +286,7 @@ TEST(Ppe, SolverGivesABandParticleAnEquationWithItsPenalty) {
   c.method.particle_order =
       ParticleOrder::input;  // no reordering: particle indices stay as set here
   const double l0 = c.particles.spacing, beta = c.method.surface_beta, band = 0.01;
-  Particles<2> p = buildParticles(c);
+  Particles<2> p = buildParticles<2>(c);
   // The fluid particle at the top of the middle column, lowered into the row below until its
   // pnd over r_e,small is at β − ε/2 (s = 3/4): bisection on the lowering.
   std::size_t top = p.size();

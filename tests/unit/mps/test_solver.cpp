@@ -23,7 +23,7 @@ using namespace greenmps;
 // negative pressures, so the check can fail.
 TEST(Solver, ClippedPressuresAreTheSolvedOnesAboveZero) {
   CaseConfig config = test::tankCase(0.1, 0.04, 0.06, 0.005);
-  Particles<2> kept = buildParticles(config);
+  Particles<2> kept = buildParticles<2>(config);
   Particles<2> clipped = kept;
   MpsSolver<2> keep_solver{solverSetup<2>(config)};
   config.method.negative_pressure = NegativePressure::clip;
@@ -49,7 +49,7 @@ TEST(Solver, ClippedPressuresAreTheSolvedOnesAboveZero) {
 // full lattice (walls and dummies complete it), are not shifted.
 TEST(Solver, FixedShiftingMovesParticlesDownTheConcentrationGradient) {
   CaseConfig config = test::tankCase(0.1, 0.04, 0.06, 0.005);
-  Particles<2> plain = buildParticles(config);
+  Particles<2> plain = buildParticles<2>(config);
   std::size_t moved = plain.size();
   for (std::size_t i = 0; i < plain.size(); ++i)
     if (plain.kind[i] == Kind::fluid && (plain.position[i] - Vec<2>(0.0525, 0.0225)).norm() < 1e-9)
@@ -126,8 +126,8 @@ CaseConfig twoLevelDamBreak(int reuse) {
 /// choice against its alternative below.
 struct SideBySide {
   SideBySide(const CaseConfig& first, const CaseConfig& second)
-      : a(buildParticles(first)),
-        b(buildParticles(second)),
+      : a(buildParticles<2>(first)),
+        b(buildParticles<2>(second)),
         solver_a{solverSetup<2>(first)},
         solver_b{solverSetup<2>(second)} {
     solver_a.initialize(a);
@@ -228,7 +228,7 @@ TEST(Solver, ExtrapolatedGuessSavesIterationsAndKeepsTheSolution) {
 // up its own at the first step and then differs in the rounding.
 TEST(Solver, RestoreAtTheListOriginContinuesBitForBit) {
   const CaseConfig c = twoLevelDamBreak(10);
-  Particles<2> a = buildParticles(c);
+  Particles<2> a = buildParticles<2>(c);
   MpsSolver<2> through{solverSetup<2>(c)};
   through.initialize(a);
   for (int s = 0; s < 125; ++s) through.step(a, kDamBreakDt);
@@ -270,7 +270,7 @@ TEST(Solver, RestoreAtTheListOriginContinuesBitForBit) {
 // aggregates the new operator lacks, and a checkpoint holding it would be refused.
 TEST(Solver, ASparseCoarseSetupLeavesNoStaleTable) {
   const CaseConfig c = twoLevelDamBreak(4);
-  Particles<2> p = buildParticles(c);
+  Particles<2> p = buildParticles<2>(c);
   MpsSolver<2> solver{solverSetup<2>(c)};
   solver.initialize(p);
   for (int s = 0; s < 5; ++s) solver.step(p, kDamBreakDt);

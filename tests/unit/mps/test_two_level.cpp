@@ -75,7 +75,7 @@ TEST(Ppe, TwoLevelPreconditionerGivesTheSameSolutionInFewerIterations) {
   // the iteration count: Jacobi needs ~√κ iterations for the smooth error modes.
   CaseConfig config = test::tankCase(0.3, 0.12, 0.15, 0.005);
   config.method.ppe_preconditioner = PpePreconditioner::two_level;
-  Particles<2> p = buildParticles(config);
+  Particles<2> p = buildParticles<2>(config);
   MpsSolver<2> solver{solverSetup<2>(config)};
   solver.initialize(p);
   solver.step(p, 1e-4);
@@ -146,7 +146,7 @@ TEST(Ppe, AKeptCoarseOperatorStillConvergesToTheSameSolution) {
   CaseConfig config = test::tankCase(0.3, 0.12, 0.15, 0.005);
   config.fluids[0].shape.max = {0.15, 0.12};  // a dam break: the rows change from step to step
   config.method.ppe_preconditioner = PpePreconditioner::two_level;
-  Particles<2> p = buildParticles(config);
+  Particles<2> p = buildParticles<2>(config);
   MpsSolver<2> solver{solverSetup<2>(config)};
   solver.initialize(p);
   const double dt = 5e-4;

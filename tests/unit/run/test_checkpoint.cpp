@@ -52,10 +52,10 @@ RunState sampleState() {
   return s;
 }
 
-// What readCheckpoint(dir) throws; "" when it reads the checkpoint.
+// What readCheckpoint<2>(dir) throws; "" when it reads the checkpoint.
 std::string readError(const fs::path& dir) {
   try {
-    readCheckpoint(dir);
+    readCheckpoint<2>(dir);
   } catch (const CheckpointError& e) {
     return e.what();
   }
@@ -85,7 +85,7 @@ bool sameBytes(const std::vector<T>& a, const std::vector<T>& b) {
 TEST(Checkpoint, RoundTripIsExact) {
   const fs::path dir = freshDir("roundtrip");
   const CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.01);
-  Particles<2> p = buildParticles(c);
+  Particles<2> p = buildParticles<2>(c);
   for (std::size_t i = 0; i < p.size(); ++i) {
     p.velocity[i] = Vec<2>(1.0 / 3.0 + static_cast<double>(i), -1e-300);
     p.pressure[i] = std::sqrt(static_cast<double>(i));
@@ -96,7 +96,7 @@ TEST(Checkpoint, RoundTripIsExact) {
   for (auto& x : origin) x += Vec<2>(1e-3 / 3.0, -2e-17);
   const CoarseOperatorState coarse = sampleCoarse();
   writeCheckpoint(dir, c, sampleState(), p, origin, coarse);
-  const Checkpoint k = readCheckpoint(dir);
+  const Checkpoint<2> k = readCheckpoint<2>(dir);
   EXPECT_EQ(k.file, dir / "state.bin");
   EXPECT_EQ(k.case_name, "test");
   EXPECT_EQ(k.state.time, 0.1234567890123);
@@ -129,16 +129,34 @@ TEST(Checkpoint, RoundTripIsExact) {
   EXPECT_NO_THROW(checkSameCase(k, c));
   // No kept operator (age 0, empty vectors) reads back as none.
   writeCheckpoint(dir, c, sampleState(), p, origin);
-  EXPECT_EQ(readCheckpoint(dir).coarse.age, 0);
-  EXPECT_TRUE(readCheckpoint(dir).coarse.table.empty());
+  EXPECT_EQ(readCheckpoint<2>(dir).coarse.age, 0);
+  EXPECT_TRUE(readCheckpoint<2>(dir).coarse.table.empty());
   fs::remove_all(dir);
 }
 
 // A checkpoint of another format version (an older build's) is refused with what to do.
+// The checkpoint is generic in the dimension (its header names it): a 3D particle set comes
+// back bit for bit, and a reader of the other dimension refuses it, naming it.
+TEST(Checkpoint, A3DCheckpointRoundTripsAndA2DReaderRefusesIt) {
+  const fs::path dir = freshDir("three-d");
+  const CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.01);
+  Particles<3> p;
+  for (int i = 0; i < 5; ++i)
+    p.add(Vec<3>(0.01 * i, 1.0 / 3.0, -0.02 * i), i < 3 ? Kind::fluid : Kind::wall, i < 3 ? -1 : 0,
+          Vec<3>(0.5, -1e-300, 1.0 / 7.0));
+  std::vector<Vec<3>> origin = p.position;
+  writeCheckpoint(dir, c, sampleState(), p, origin);
+  const Checkpoint<3> k = readCheckpoint<3>(dir);
+  EXPECT_TRUE(sameBytes(k.particles.position, p.position));
+  EXPECT_TRUE(sameBytes(k.particles.velocity, p.velocity));
+  EXPECT_TRUE(sameBytes(k.list_origin, origin));
+  EXPECT_NE(readError(dir).find("a 3D checkpoint"), std::string::npos) << readError(dir);
+}
+
 TEST(Checkpoint, RefusesAnotherVersionSayingWhatToDo) {
   const fs::path dir = freshDir("version");
   const CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.01);
-  const Particles<2> p = buildParticles(c);
+  const Particles<2> p = buildParticles<2>(c);
   writeCheckpoint(dir, c, sampleState(), p, p.position);
   {
     // The version is the 32-bit word after the 8-byte magic (outside the payload checksum).
@@ -159,7 +177,7 @@ TEST(Checkpoint, RefusesAnotherVersionSayingWhatToDo) {
 TEST(Checkpoint, ReadsVersion3WithThePressureAsThePreviousOne) {
   const fs::path dir = freshDir("v3");
   const CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.01);
-  Particles<2> p = buildParticles(c);
+  Particles<2> p = buildParticles<2>(c);
   for (std::size_t i = 0; i < p.size(); ++i) {
     p.pressure[i] = 10.0 + static_cast<double>(i);
     p.pressure_previous[i] = -1.0f;
@@ -193,7 +211,7 @@ TEST(Checkpoint, ReadsVersion3WithThePressureAsThePreviousOne) {
     std::ofstream out(dir / "state.bin", std::ios::binary | std::ios::trunc);
     out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   }
-  const Checkpoint k = readCheckpoint(dir);
+  const Checkpoint<2> k = readCheckpoint<2>(dir);
   ASSERT_EQ(k.particles.size(), p.size());
   for (std::size_t i = 0; i < p.size(); ++i) {
     EXPECT_EQ(k.particles.pressure[i], p.pressure[i]);
@@ -208,7 +226,7 @@ TEST(Checkpoint, ReadsVersion3WithThePressureAsThePreviousOne) {
 TEST(Checkpoint, RefusesACoarseOperatorIndexingOutsideItself) {
   const fs::path dir = freshDir("coarse");
   const CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.01);
-  const Particles<2> p = buildParticles(c);
+  const Particles<2> p = buildParticles<2>(c);
   // Why a checkpoint holding `coarse` (alone in the folder: no previous.bin) is refused.
   auto refusal = [&](const CoarseOperatorState& coarse) {
     fs::remove_all(dir);
@@ -232,45 +250,45 @@ TEST(Checkpoint, RefusesACoarseOperatorIndexingOutsideItself) {
 TEST(Checkpoint, DamagedNewestFallsBackToPrevious) {
   const fs::path dir = freshDir("fallback");
   const CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.02);
-  const Particles<2> p = buildParticles(c);
+  const Particles<2> p = buildParticles<2>(c);
   RunState first = sampleState();
   first.steps = 1;
   writeCheckpoint(dir, c, first, p, p.position);
   RunState second = sampleState();
   second.steps = 2;
   writeCheckpoint(dir, c, second, p, p.position);
-  EXPECT_EQ(readCheckpoint(dir).state.steps, 2);
+  EXPECT_EQ(readCheckpoint<2>(dir).state.steps, 2);
   // A stray temporary (a kill during a write) is ignored.
   std::ofstream(dir / "state.bin.tmp") << "half a checkpoint";
-  EXPECT_EQ(readCheckpoint(dir).state.steps, 2);
+  EXPECT_EQ(readCheckpoint<2>(dir).state.steps, 2);
   // One flipped byte in the newest: the checksum catches it and the previous one is used.
   {
     std::fstream f(dir / "state.bin", std::ios::in | std::ios::out | std::ios::binary);
     f.seekp(200);
     f.put('\x5a');
   }
-  const Checkpoint k = readCheckpoint(dir);
+  const Checkpoint<2> k = readCheckpoint<2>(dir);
   EXPECT_EQ(k.state.steps, 1);
   EXPECT_EQ(k.file, dir / "previous.bin");
   // Both damaged (truncated): a clear error, not a crash.
   fs::resize_file(dir / "previous.bin", 100);
   try {
-    readCheckpoint(dir);
+    readCheckpoint<2>(dir);
     FAIL() << "expected CheckpointError";
   } catch (const CheckpointError& e) {
     EXPECT_NE(std::string(e.what()).find("no usable checkpoint"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("checksum"), std::string::npos) << e.what();
   }
   fs::remove_all(dir);
-  EXPECT_THROW(readCheckpoint(dir), CheckpointError);
+  EXPECT_THROW(readCheckpoint<2>(dir), CheckpointError);
 }
 
 TEST(Checkpoint, RefusesAnotherCaseNamingTheLine) {
   const fs::path dir = freshDir("othercase");
   CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.02);
-  const Particles<2> built = buildParticles(c);
+  const Particles<2> built = buildParticles<2>(c);
   writeCheckpoint(dir, c, sampleState(), built, built.position);
-  const Checkpoint k = readCheckpoint(dir);
+  const Checkpoint<2> k = readCheckpoint<2>(dir);
   // The checkpoint intervals change when checkpoints are written, not the results.
   c.time.checkpoint_interval = 0.5;
   c.time.checkpoint_wall_interval = 1.0;
@@ -294,9 +312,9 @@ TEST(Checkpoint, ResumesTheCaseOfAnEarlierVersionWithoutTheKeysAddedSince) {
   // from the default is still refused, naming the line.
   const fs::path dir = freshDir("olderversion");
   CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.02);
-  const Particles<2> built = buildParticles(c);
+  const Particles<2> built = buildParticles<2>(c);
   writeCheckpoint(dir, c, sampleState(), built, built.position);
-  Checkpoint k = readCheckpoint(dir);
+  Checkpoint<2> k = readCheckpoint<2>(dir);
   for (const std::string line : {"jitter = 0.0\n", "jitter_seed = 1\n", "packing = \"square\"\n"}) {
     const auto at = k.case_text.find(line);
     ASSERT_NE(at, std::string::npos) << k.case_text;

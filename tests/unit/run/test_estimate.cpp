@@ -14,7 +14,7 @@ TEST(ResourceEstimate, IsCloseToTheParticlesBuilt) {
   for (const double l0 : {0.01, 0.004}) {
     const CaseConfig c = test::tankCase(0.5, 0.2, 0.3, l0);
     const ResourceEstimate e = estimateResources(c);
-    const double built = static_cast<double>(buildParticles(c).size());
+    const double built = static_cast<double>(buildParticles<2>(c).size());
     EXPECT_GT(e.particles, 0.9 * built) << "l0 = " << l0;
     EXPECT_LT(e.particles, 1.5 * built) << "l0 = " << l0;
     EXPECT_EQ(e.steps, 10.0);

@@ -43,7 +43,7 @@ ProbeConfig leftHalfVolume() {
 }
 /// The probe case's particles with a uniform 100 Pa on every wall particle.
 Particles<2> wallsAt100Pa(const CaseConfig& c) {
-  Particles<2> p = buildParticles(c);
+  Particles<2> p = buildParticles<2>(c);
   for (std::size_t i = 0; i < p.size(); ++i) p.pressure[i] = p.kind[i] == Kind::wall ? 100 : 0;
   return p;
 }
@@ -63,7 +63,7 @@ TEST(Probes, ForceIsPressureTimesFaceArea) {
 
 TEST(Probes, PressureIsShepardAverageOfChosenKinds) {
   const auto c = probeCase();
-  Particles<2> p = buildParticles(c);
+  Particles<2> p = buildParticles<2>(c);
   for (std::size_t i = 0; i < p.size(); ++i)
     p.pressure[i] = p.kind[i] == Kind::fluid ? 1000.0 * (0.04 - p.position[i][1]) : 7.0;
   ProbeConfig pc = probe("pressure");
@@ -78,7 +78,7 @@ TEST(Probes, PressureIsShepardAverageOfChosenKinds) {
 
 TEST(Probes, VolumeElevationAndFront) {
   const auto c = probeCase();
-  const Particles<2> p = buildParticles(c);
+  const Particles<2> p = buildParticles<2>(c);
   EXPECT_NEAR(createProbe<2>(leftHalfVolume(), c)->sample(p)[0], 0.05 * 0.04, 1e-12);
   ProbeConfig e = probe("elevation");
   e.x = 0.03;
@@ -95,7 +95,7 @@ TEST(Probes, VolumeElevationAndFront) {
 // droplet over the dry floor reads 0.
 TEST(Probes, TheColumnGaugeReadsTheWaterNotTheSpray) {
   const auto c = probeCase();
-  Particles<2> p = buildParticles(c);
+  Particles<2> p = buildParticles<2>(c);
   ProbeConfig column = probe("elevation");
   column.x = 0.03;
   ProbeConfig highest = column;
@@ -125,7 +125,7 @@ TEST(Probes, TheColumnGaugeReadsTheWaterNotTheSpray) {
 TEST(Probes, VolumeCountsTheHexagonalRowsParticleArea) {
   auto c = test::tankCase(0.5, 0.12, 0.2, 0.004);
   c.particles.packing = "hexagonal";
-  const Particles<2> p = buildParticles(c);
+  const Particles<2> p = buildParticles<2>(c);
   ProbeConfig v = probe("volume");
   v.has_region = true;
   v.region_min = {0.0, 0.0};
@@ -168,11 +168,11 @@ TEST(Probes, AWidthAddsTheLoadsOverItBesideThePerUnitWidthColumns) {
 
 TEST(Probes, AProbeThatCanReadNothingIsRefusedBeforeTheRun) {
   CaseConfig c = probeCase();  // l0 = 5 mm, tank interior 0.1 x 0.06 m, 3 layers
-  const Particles<2> p = buildParticles(c);
+  const Particles<2> p = buildParticles<2>(c);
   // The guard box by hand: the particles span x −0.0125..0.1125 and y −0.0125..0.0575 (the
   // outer dummy layer at −2.5 l0, the walls up to the tank's top); padded by half the
   // largest side, 0.125 / 2.
-  const BuiltBounds guard = guardBox(c, p);
+  const auto guard = guardBox(c, p);
   EXPECT_NEAR(guard.min[0], -0.075, 1e-12);
   EXPECT_NEAR(guard.max[0], 0.175, 1e-12);
   EXPECT_NEAR(guard.min[1], -0.075, 1e-12);
