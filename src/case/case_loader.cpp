@@ -550,4 +550,14 @@ CaseConfig loadCase(const std::string& path, const std::vector<std::string>& ove
   return c;
 }
 
+CaseConfig loadCaseAsRun(std::string_view text, const std::string& source_name) {
+  CaseConfig c = loadCaseFromString(text, source_name);
+  const bool has_measure =
+      text.starts_with("measure =") || text.find("\nmeasure =") != std::string_view::npos;
+  if (!has_measure)
+    for (ProbeConfig& p : c.probes)
+      if (p.type == "elevation") p.measure = "highest";
+  return c;
+}
+
 }  // namespace greenmps

@@ -19,4 +19,10 @@ CaseConfig loadCase(const std::string& path, const std::vector<std::string>& ove
 CaseConfig loadCaseFromString(std::string_view text, const std::string& source_name,
                               const std::vector<std::string>& overrides = {});
 
+/// A case as run (a run folder's case.toml, a checkpoint's case text), read with the defaults
+/// in force when it was written: a text with no `measure` key predates it, and its elevation
+/// probes read "highest", the only gauge there was (the default is "column" since). So a run or
+/// a study member from before reads back as the case it ran, not as a case it did not.
+CaseConfig loadCaseAsRun(std::string_view text, const std::string& source_name);
+
 }  // namespace greenmps

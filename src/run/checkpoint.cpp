@@ -368,7 +368,7 @@ void checkSameCase(const Checkpoint<Dim>& checkpoint, const CaseConfig& config) 
   // Explicit values stay as they were written, so a changed one is still refused.
   std::string theirs = checkpoint.case_text;
   try {
-    theirs = checkpointCaseText(loadCaseFromString(checkpoint.case_text, "checkpoint"));
+    theirs = checkpointCaseText(loadCaseAsRun(checkpoint.case_text, "checkpoint"));
   } catch (const CaseError&) {
     // A key this version does not know: the difference is reported against the stored text.
   }

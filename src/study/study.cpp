@@ -334,7 +334,8 @@ MemberState memberState(const Study& study, const StudyMember& member, const Cas
     // the member's description), or with other checkpoint intervals (which change no
     // number, and which a resume accepts): the same case if it reads back to the same case.
     try {
-      const CaseConfig old = loadCase((dir / "case.toml").string());
+      const fs::path file = dir / "case.toml";
+      const CaseConfig old = loadCaseAsRun(readText(file), file.string());
       if (checkpointCaseText(old) != checkpointCaseText(config)) return MemberState::changed;
     } catch (const CaseError&) {
       return MemberState::changed;

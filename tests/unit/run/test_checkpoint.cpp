@@ -332,4 +332,35 @@ TEST(Checkpoint, ResumesTheCaseOfAnEarlierVersionWithoutTheKeysAddedSince) {
 }
 
 }  // namespace
+// An earlier version's elevation probe has no `measure`: it read the highest particle, while
+// today's default is the water column. Read back as what it ran, the checkpoint is refused
+// for a case that now measures "column", naming the line, and resumes one set to "highest".
+TEST(Checkpoint, AnEarlierGaugeWithoutMeasureReadsBackAsTheHighestParticle) {
+  const fs::path dir = freshDir("oldgauge");
+  CaseConfig c = test::tankCase(0.2, 0.1, 0.15, 0.02);
+  ProbeConfig gauge;
+  gauge.name = "eta";
+  gauge.type = "elevation";
+  gauge.x = 0.05;
+  c.probes.push_back(gauge);
+  const Particles<2> built = buildParticles<2>(c);
+  writeCheckpoint(dir, c, sampleState(), built, built.position);
+  Checkpoint<2> k = readCheckpoint<2>(dir);
+  const std::string line = "measure = \"column\"\n";
+  const auto at = k.case_text.find(line);
+  ASSERT_NE(at, std::string::npos) << k.case_text;
+  k.case_text.erase(at, line.size());
+  try {
+    checkSameCase(k, c);
+    FAIL() << "expected CheckpointError";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("the checkpoint's is \"measure = \"highest\"\""),
+              std::string::npos)
+        << e.what();
+  }
+  c.probes.back().measure = "highest";
+  EXPECT_NO_THROW(checkSameCase(k, c));
+  fs::remove_all(dir);
+}
+
 }  // namespace greenmps
