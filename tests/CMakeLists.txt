@@ -65,7 +65,7 @@ set_tests_properties(bench_refuses_case_without_green_water PROPERTIES LABELS re
 
 # Every shipped case validates and builds its particles.
 file(GLOB SHIPPED_CASES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cases/*.toml
-     ${CMAKE_SOURCE_DIR}/cases/green-water/*.toml)
+     ${CMAKE_SOURCE_DIR}/cases/green-water/*.toml ${CMAKE_SOURCE_DIR}/cases/mechanism/*.toml)
 foreach(case ${SHIPPED_CASES})
   get_filename_component(name ${case} NAME_WE)
   add_test(NAME check_case_${name}
@@ -154,6 +154,21 @@ add_test(NAME log_fastest_dam_break
          COMMAND ${SYSTEM_PYTHON} -B ${CMAKE_CURRENT_SOURCE_DIR}/python/check_log_fastest.py
                  ${VAL}/dam-break --min-snapshots 10)
 set_tests_properties(log_fastest_dam_break PROPERTIES FIXTURES_REQUIRED dam_break LABELS validation)
+
+# The mechanism of C1's deficit (issue 43, docs/history/c1-mechanism.md): a standing wave, the
+# first sloshing mode at C1's depth, against linear wave theory. The corrected pressure
+# gradient keeps its period within 3 % and 0.9 of its amplitude per period (measured -1.0 %,
+# 0.97); the default "sum" damps it (0.41 kept per period, -17 %: not asserted, recorded).
+add_test(NAME run_standing_wave_corrected
+         COMMAND greenmps run ${CMAKE_SOURCE_DIR}/cases/mechanism/standing-wave.toml
+                 --out ${VAL}/standing-wave-corrected --threads 2 --overwrite
+                 --set "method.pressure_gradient=\"corrected\"" --set time.snapshot_interval=0)
+add_test(NAME validate_standing_wave_corrected
+         COMMAND ${SYSTEM_PYTHON} -B ${VAL_SCRIPTS}/standing_wave.py ${VAL}/standing-wave-corrected)
+set_tests_properties(run_standing_wave_corrected PROPERTIES FIXTURES_SETUP standing_wave
+                     LABELS validation TIMEOUT 600 PROCESSORS 2)
+set_tests_properties(validate_standing_wave_corrected PROPERTIES FIXTURES_REQUIRED standing_wave
+                     LABELS validation)
 
 # Same case, 1 and 2 threads: byte-identical series (the hydrostatic case with a short
 # settling before t = 0, damped then free, and the surface test's band; the dam break with

@@ -10,8 +10,12 @@
 namespace greenmps {
 
 /// Pressure-gradient variants (SPEC §2): P_j − P_i as printed in the paper ("difference"),
-/// P_j − P̂_i with P̂_i the neighbourhood minimum (Koshizuka & Oka 1996, "min"), P_j + P_i ("sum").
-enum class PressureGradient { difference, min, sum };
+/// P_j − P̂_i with P̂_i the neighbourhood minimum (Koshizuka & Oka 1996, "min"), P_j + P_i ("sum");
+/// and beyond the paper the difference and min forms with Khayyer & Gotoh's correction matrix
+/// C_i = [(d/pnd0) Σ_j w_ij r_ij ⊗ r_ij / |r_ij|²]⁻¹ applied to the sum ("corrected",
+/// "corrected-min"): first-order consistent, the gradient of a linear field exact on any
+/// particle set whose matrix is invertible (docs/algorithm.md step 7).
+enum class PressureGradient { difference, min, sum, corrected, corrected_min };
 enum class SourcePnd { start, predicted };
 enum class SourceVelocity { predicted, start };
 enum class WallSurface { npcd, pnd };
@@ -30,7 +34,8 @@ template <class E>
 struct ChoiceNames;
 template <>
 struct ChoiceNames<PressureGradient> {
-  static constexpr std::array<std::string_view, 3> list{"difference", "min", "sum"};
+  static constexpr std::array<std::string_view, 5> list{"difference", "min", "sum", "corrected",
+                                                        "corrected-min"};
 };
 template <>
 struct ChoiceNames<SourcePnd> {
@@ -90,6 +95,12 @@ constexpr std::optional<E> valueNamed(std::string_view name) {
     if (ChoiceNames<E>::list[k] == name) return static_cast<E>(k);
   return std::nullopt;
 }
+
+/// The corrected pressure gradients apply C_i only where the smallest eigenvalue of its inverse
+/// (the moment matrix, the identity on a full lattice, 0.5 normal to a flat free surface) is at
+/// least this: a splash particle with one or two neighbours in a line has a singular moment,
+/// and there the uncorrected sum is used (C_i amplifies by at most 1/0.25 = 4).
+inline constexpr double kGradientCorrectionMinEigenvalue = 0.25;
 
 /// The default A of method.shifting = "fixed" (stable for A <= 0.5: src/case/case_loader.cpp).
 inline constexpr double kFixedShiftingCoefficient = 0.01;

@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <vector>
 
+#include <Eigen/Dense>
+
 #include "mps/kernel.hpp"
 #include "mps/neighbors.hpp"
 #include "mps/parallel.hpp"
@@ -207,6 +209,47 @@ template <int Dim>
 Vec<Dim> gradientAt(const Particles<Dim>& p, const NeighborList<Dim>& nl,
                     const std::vector<double>& phi, std::size_t i, double re, double pnd0) {
   return gradientSum(p, nl, i, re, pnd0, [&](std::int32_t j) { return phi[j] - phi[i]; });
+}
+
+/// The gradient's correction matrix (Khayyer & Gotoh; Randles & Libersky's normalisation) from
+/// the moment M_i = (d / pnd0) Σ_j w_ij r_ij ⊗ r_ij / |r_ij|² over the neighbours the gradient
+/// sums: M_i⁻¹ where M_i's smallest eigenvalue is at least `min_eigenvalue`, else the identity
+/// (a neighbourhood too one-sided to correct: a splash particle). M_i is the identity on a full
+/// regular lattice, so there the corrected gradient is the plain one.
+template <int Dim>
+Eigen::Matrix<double, Dim, Dim> gradientCorrection(const Eigen::Matrix<double, Dim, Dim>& moment,
+                                                   double min_eigenvalue) {
+  using Mat = Eigen::Matrix<double, Dim, Dim>;
+  Eigen::SelfAdjointEigenSolver<Mat> eig;
+  eig.computeDirect(moment, Eigen::EigenvaluesOnly);
+  if (!(eig.eigenvalues().minCoeff() >= min_eigenvalue)) return Mat::Identity();
+  return moment.inverse();
+}
+
+/// The moment M_i = (d / pnd0) Σ_j w_ij r_ij ⊗ r_ij / |r_ij|² over all neighbours within re.
+template <int Dim>
+Eigen::Matrix<double, Dim, Dim> gradientMoment(const Particles<Dim>& p, const NeighborList<Dim>& nl,
+                                               std::size_t i, double re, double pnd0) {
+  Eigen::Matrix<double, Dim, Dim> m = Eigen::Matrix<double, Dim, Dim>::Zero();
+  const NeighborRows rows = nl.within(re);
+  for (const auto* j = rows.begin(i); j != rows.end(i); ++j) {
+    const Vec<Dim> r = p.position[*j] - p.position[i];
+    const double r2 = r.squaredNorm();
+    const double w = weightFromSquared(r2, re);
+    if (w > 0.0) m += (w / r2) * r * r.transpose();
+  }
+  return Dim / pnd0 * m;
+}
+
+/// The corrected gradient C_i ⟨∇φ⟩_i (φ_ij = φ_j − φ_i): exact for a linear field wherever the
+/// correction applies, on any particle arrangement. The tests' form of the solver's
+/// pressure_gradient = "corrected".
+template <int Dim>
+Vec<Dim> correctedGradientAt(const Particles<Dim>& p, const NeighborList<Dim>& nl,
+                             const std::vector<double>& phi, std::size_t i, double re, double pnd0,
+                             double min_eigenvalue) {
+  return gradientCorrection<Dim>(gradientMoment(p, nl, i, re, pnd0), min_eigenvalue) *
+         gradientAt(p, nl, phi, i, re, pnd0);
 }
 
 /// ⟨∇²φ⟩_i for a scalar field (paper Eq. 3).

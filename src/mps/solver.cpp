@@ -266,20 +266,28 @@ void MpsSolver<Dim>::buildRhs(const Particles<Dim>& p) {
 template <int Dim>
 void MpsSolver<Dim>::pressureGradient(const Particles<Dim>& p) {
   PhaseTimer t(times_.correction);
-  // ⟨∇P⟩_i = (d / pnd0) Σ_j (P_j ∘ P_i) r_ij w_ij / |r_ij|²   (paper Eq. 3, SPEC §2 variants).
+  // ⟨∇P⟩_i = (d / pnd0) Σ_j (P_j ∘ P_i) r_ij w_ij / |r_ij|²   (paper Eq. 3, SPEC §2 variants);
+  // the corrected forms multiply it by C_i = M_i⁻¹, M_i = (d / pnd0) Σ_j w_ij r_ij ⊗ r_ij / |r_ij|²
+  // over the same neighbours (gradientCorrection, src/mps/operators.hpp).
+  using Mat = Eigen::Matrix<double, Dim, Dim>;
   const double c = Dim / small_.pnd0;
   const double re = re_small_;
+  const PressureGradient form = method_.pressure_gradient;
+  const bool corrected =
+      form == PressureGradient::corrected || form == PressureGradient::corrected_min;
+  const bool use_min = form == PressureGradient::min || form == PressureGradient::corrected_min;
   auto& grad_p = work_vec_;  // scratch: the predictor is done with it, correct() consumes it
   grad_p.resize(p.size());
   const NeighborRows rows = nl_.within(re);
   parallelFor(p.size(), [&](std::size_t i) {
     Vec<Dim> g = Vec<Dim>::Zero();
+    Mat m = Mat::Zero();
     if (p.kind[i] == Kind::fluid) {
       auto counts = [&](std::int32_t j) {
         return p.kind[j] != Kind::dummy || method_.dummy_in_gradient != DummyInGradient::exclude;
       };
       double p_ref = p.pressure[i];
-      if (method_.pressure_gradient == PressureGradient::min) {
+      if (use_min) {
         for (const auto* j = rows.begin(i); j != rows.end(i); ++j)
           if (counts(*j) && (p.position[*j] - p.position[i]).squaredNorm() < re * re)
             p_ref = std::min(p_ref, p.pressure[*j]);
@@ -292,11 +300,13 @@ void MpsSolver<Dim>::pressureGradient(const Particles<Dim>& p) {
         if (w <= 0.0) continue;
         const double pj = p.pressure[*j];  // dummy: 0, or mirrored (setDummyPressure)
         double dp = 0.0;
-        switch (method_.pressure_gradient) {
+        switch (form) {
           case PressureGradient::difference:
+          case PressureGradient::corrected:
             dp = pj - p.pressure[i];
             break;
           case PressureGradient::min:
+          case PressureGradient::corrected_min:
             dp = pj - p_ref;
             break;
           case PressureGradient::sum:
@@ -304,7 +314,9 @@ void MpsSolver<Dim>::pressureGradient(const Particles<Dim>& p) {
             break;
         }
         g += dp * w / r2 * r;
+        if (corrected) m += (w / r2) * r * r.transpose();
       }
+      if (corrected) g = gradientCorrection<Dim>(c * m, kGradientCorrectionMinEigenvalue) * g;
     }
     grad_p[i] = c * g;
   });

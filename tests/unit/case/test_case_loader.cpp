@@ -303,7 +303,7 @@ TEST(CaseLoader, ParticlesJitterIsBoundedAndItsSeedAnInteger) {
 TEST(CaseLoader, BadChoiceListsTheValidNames) {
   EXPECT_CASE_ERROR(kMinimal + "[method]\nre_small = 2.1\npressure_gradient = \"minimum\"\n",
                     "case.toml:13: method.pressure_gradient = \"minimum\" is not one of "
-                    "\"difference\", \"min\", \"sum\"");
+                    "\"difference\", \"min\", \"sum\", \"corrected\", \"corrected-min\"");
   EXPECT_CASE_ERROR(kMinimal + "[[probe]]\nname = \"p\"\ntype = \"speed\"\n",
                     "case.toml:13: probe.0.type = \"speed\" is not one of \"force\", "
                     "\"pressure\", \"elevation\", \"volume\", \"front\"");

@@ -54,7 +54,7 @@ TEST(CaseLoader, OverrideErrorsNameTheOverride) {
             "(did you mean \"pressure_gradient\"?)");
   EXPECT_EQ(what({"method.pressure_gradient=minimum"}),
             "--set method.pressure_gradient=minimum:0: method.pressure_gradient = \"minimum\" is "
-            "not one of \"difference\", \"min\", \"sum\"");
+            "not one of \"difference\", \"min\", \"sum\", \"corrected\", \"corrected-min\"");
   EXPECT_EQ(what({"particles.spacing=-1"}),
             "--set particles.spacing=-1:0: particles.spacing = -1 must be > 0");
   EXPECT_EQ(what({"probe.3.radius=2"}),

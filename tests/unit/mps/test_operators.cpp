@@ -12,6 +12,7 @@
 #include "../test_helpers.hpp"
 #include "case/geometry.hpp"
 #include "mps/kernel.hpp"
+#include "mps/method.hpp"
 #include "mps/neighbors.hpp"
 #include "mps/operators.hpp"
 
@@ -266,4 +267,44 @@ TEST(FreeSurface, WaterLineWallParticleIsSurfaceOnlyWithThePndTest) {
       EXPECT_EQ(p.surface[i], npcd[i]) << i;
     }
   }
+}
+
+// The corrected gradient (pressure_gradient = "corrected") is first-order consistent: on a
+// disordered particle set, and at a free surface where half the neighbourhood is missing, it
+// returns the gradient of a linear field exactly, where the plain MPS gradient is off by tens
+// of per cent.
+TEST(Operators, CorrectedGradientOfLinearIsExactOnADisorderedSet) {
+  LatticeFixture f;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> jitter(-0.25 * f.l0, 0.25 * f.l0);
+  for (auto& x : f.p.position) x += Vec<2>(jitter(rng), jitter(rng));
+  f.nl.build(f.p);
+  std::vector<double> phi(f.p.size());
+  for (std::size_t i = 0; i < phi.size(); ++i)
+    phi[i] = 2.0 * f.p.position[i][0] - 5.0 * f.p.position[i][1] + 1.0;
+  const double re = 2.1 * f.l0;
+  const auto c = latticeConstants<2>(re, f.l0);
+  double plain_error = 0.0;
+  for (std::size_t i : {f.centre, f.centre + 1, f.centre + 41, f.centre - 43}) {
+    const Vec<2> g =
+        correctedGradientAt(f.p, f.nl, phi, i, re, c.pnd0, kGradientCorrectionMinEigenvalue);
+    EXPECT_NEAR(g[0], 2.0, 1e-9);
+    EXPECT_NEAR(g[1], -5.0, 1e-9);
+    plain_error = std::max(plain_error,
+                           (gradientAt(f.p, f.nl, phi, i, re, c.pnd0) - Vec<2>(2.0, -5.0)).norm());
+  }
+  EXPECT_GT(plain_error, 0.1);  // the uncorrected gradient on the same set
+  // The top row of the block (a free surface, half the neighbourhood missing).
+  const std::size_t top = 40 * 41 + 20;
+  const Vec<2> g =
+      correctedGradientAt(f.p, f.nl, phi, top, re, c.pnd0, kGradientCorrectionMinEigenvalue);
+  EXPECT_NEAR(g[0], 2.0, 1e-9);
+  EXPECT_NEAR(g[1], -5.0, 1e-9);
+  // A particle with one neighbour: the moment is singular, the plain gradient is kept.
+  Particles<2> two = test::fluidBlock(2, 1, 0.01);
+  NeighborList<2> nl2{re, 0.0};
+  nl2.build(two);
+  std::vector<double> phi2{0.0, 1.0};
+  EXPECT_EQ(correctedGradientAt(two, nl2, phi2, 0, re, c.pnd0, kGradientCorrectionMinEigenvalue),
+            gradientAt(two, nl2, phi2, 0, re, c.pnd0));
 }
