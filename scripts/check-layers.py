@@ -15,9 +15,12 @@ LAYERS = ["mps", "case", "run", "study"]  # lowest first
 APPS = "apps"
 GENERATED = {"version.hpp"}  # written into the build folder by cmake/version.cmake
 # What the physics may not use: file formats and streams belong to the case and run layers.
-MPS_FORBIDDEN = re.compile(r"<(toml\+\+/.*|nlohmann/.*|CLI/.*|fstream|iostream|filesystem)>")
+MPS_FORBIDDEN = re.compile(
+    r"<(toml\+\+/.*|nlohmann/.*|CLI/.*|fmt/.*|fstream|iostream|iosfwd|istream|ostream|sstream|"
+    r"cstdio|stdio\.h|filesystem)>")
 QUOTED = re.compile(r'^\s*#\s*include\s*"([^"]+)"')
-ANGLED = re.compile(r"^\s*#\s*include\s*(<[^>]+>)")
+ANGLED = re.compile(r"^\s*#\s*include\s*<([^>]+)>")
+SOURCES = (".cpp", ".hpp", ".cc", ".h", ".hh", ".inl", ".ipp", ".tpp")
 
 
 def rank(layer):
@@ -29,27 +32,30 @@ def check_file(path, layer, problems):
         lines = f.readlines()
     for number, text in enumerate(lines, 1):
         where = f"{path}:{number}"
-        m = QUOTED.match(text)
-        if m:
-            target = m.group(1)
-            head = target.split("/", 1)[0]
-            if target in GENERATED:
-                if layer == "mps":
-                    problems.append(f"{where}: src/mps/ includes {target}: the physics knows "
-                                    "nothing of the build or the run")
-                continue
-            if "/" not in target or head not in LAYERS:
-                problems.append(f'{where}: "{target}" is not a layer-qualified path '
-                                f'(one of {", ".join(LAYERS)}/...)')
-                continue
-            if rank(head) > rank(layer):
-                problems.append(f"{where}: {layer} includes {target} of the higher layer {head} "
-                                f"(the order is {' <- '.join(LAYERS)} <- apps)")
+        quoted, angled = QUOTED.match(text), ANGLED.match(text)
+        target = quoted.group(1) if quoted else angled.group(1) if angled else None
+        if target is None:
             continue
-        m = ANGLED.match(text)
-        if m and layer == "mps" and MPS_FORBIDDEN.match(m.group(1)):
-            problems.append(f"{where}: src/mps/ includes {m.group(1)}: file formats and streams "
-                            "belong to the case and run layers")
+        head = target.split("/", 1)[0]
+        project = quoted is not None or head in LAYERS or target in GENERATED
+        if not project:  # a library or system header
+            if layer == "mps" and MPS_FORBIDDEN.match(f"<{target}>"):
+                problems.append(f"{where}: src/mps/ includes <{target}>: file formats and "
+                                "streams belong to the case and run layers")
+            continue
+        if target in GENERATED:
+            if layer == "mps":
+                problems.append(f"{where}: src/mps/ includes {target}: the physics knows "
+                                "nothing of the build or the run")
+            continue
+        parts = target.split("/")
+        if "/" not in target or head not in LAYERS or ".." in parts or "." in parts:
+            problems.append(f'{where}: "{target}" is not a layer-qualified path '
+                            f'(one of {", ".join(LAYERS)}/..., without . or ..)')
+            continue
+        if rank(head) > rank(layer):
+            problems.append(f"{where}: {layer} includes {target} of the higher layer {head} "
+                            f"(the order is {' <- '.join(LAYERS)} <- apps)")
 
 
 def main():
@@ -61,13 +67,13 @@ def main():
         full = os.path.join(src, entry)
         if os.path.isdir(full) and entry not in LAYERS:
             problems.append(f"{full}: a folder that is no layer ({', '.join(LAYERS)})")
-        elif os.path.isfile(full) and entry.endswith((".cpp", ".hpp")):
+        elif os.path.isfile(full) and entry.endswith(SOURCES):
             problems.append(f"{full}: a source outside the layers' folders")
     for layer in LAYERS + [APPS]:
         base = os.path.join(root, "src", layer) if layer != APPS else os.path.join(root, APPS)
         for dirpath, _, names in os.walk(base):
             for name in sorted(names):
-                if name.endswith((".cpp", ".hpp")):
+                if name.endswith(SOURCES):
                     check_file(os.path.join(dirpath, name), layer, problems)
                     count += 1
     for p in problems:

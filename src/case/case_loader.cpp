@@ -199,7 +199,7 @@ void readSettle(const TableReader& top, SettleConfig& s, double step) {
   s.damping_time = r.number("damping_time", s.damping_time, in(0.0, SettleConfig::kMaxTime, "(]"));
   // Below settle.time while there is a settling; with time = 0 (settling off, as one --set
   // can make it) it is left unused.
-  Range free_range = s.time > 0.0 ? in(0.0, s.time, "[)") : atLeast(0.0);
+  Range free_range = s.time > 0.0 ? in(0.0, s.time, "[)") : in(0.0, SettleConfig::kMaxTime, "[]");
   free_range.hi_name = "settle.time";
   s.free_time = r.number("free_time", s.free_time, free_range);
   // In whole steps too: rounded, a free_time just under time could leave no step damped.

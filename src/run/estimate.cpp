@@ -8,7 +8,7 @@
 #include <sstream>
 #include <string>
 
-#include "case/case_loader.hpp"
+#include "case/case_error.hpp"
 
 namespace greenmps {
 

@@ -8,7 +8,7 @@
 #include <limits>
 #include <stdexcept>
 
-#include "case/case_loader.hpp"
+#include "case/case_error.hpp"
 #include "case/geometry.hpp"
 #include "mps/kernel.hpp"
 
@@ -81,7 +81,8 @@ class ForceProbe : public Probe<Dim> {
 template <int Dim>
 class PressureProbe : public Probe<Dim> {
  public:
-  PressureProbe(const ProbeConfig& c, double l0) : Probe<Dim>(c.name), config_(c) {
+  PressureProbe(const ProbeConfig& c, double l0)
+      : Probe<Dim>(c.name), fluid_(c.from != "wall"), wall_(c.from != "fluid") {
     radius_ = c.radius * l0;
     for (int d = 0; d < std::min(Dim, 2); ++d) point_[d] = c.point[d];
   }
@@ -90,9 +91,8 @@ class PressureProbe : public Probe<Dim> {
     double sw = 0.0, swp = 0.0;
     for (std::size_t i = 0; i < p.size(); ++i) {
       const Kind k = p.kind[i];
-      if (k == Kind::dummy) continue;
-      if (config_.from == "fluid" && k != Kind::fluid) continue;
-      if (config_.from == "wall" && k != Kind::wall) continue;
+      if (k == Kind::dummy || (k == Kind::fluid && !fluid_) || (k == Kind::wall && !wall_))
+        continue;
       const double w = weight((p.position[i] - point_).norm(), radius_);
       sw += w;
       swp += w * p.pressure[i];
@@ -101,7 +101,7 @@ class PressureProbe : public Probe<Dim> {
   }
 
  private:
-  ProbeConfig config_;
+  bool fluid_, wall_;  // from: "fluid", "wall" or "all" (both), resolved once
   Vec<Dim> point_ = Vec<Dim>::Zero();
   double radius_;
 };

@@ -70,7 +70,8 @@ RunLoop<Dim>::RunLoop(const CaseConfig& config, const RunOptions& options)
       tc_(config.time),
       dir_(options.out_dir),
       l0_(config.particles.spacing),
-      adapt_(config.time.courant_action == "adapt") {
+      adapt_(config.time.courant_action == "adapt"),
+      stop_on_courant_(config.time.courant_action == "stop") {
   setThreadCount(options.threads);
   // Everything that can refuse a run or a resume is checked before a file is touched: the
   // particles are built (and the probes checked against them) before an earlier run in the

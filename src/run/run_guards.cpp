@@ -68,7 +68,7 @@ bool RunLoop<Dim>::guard(const StepInfo& info, double previous_speed) {
          << previous_speed << " to " << info.max_speed << " m/s in one step: " << describeFastest()
          << "\n";
   if (info.courant > tc_.courant_max && !adapt_) {
-    if (tc_.courant_action == "stop") {
+    if (stop_on_courant_) {
       fail("Courant number " + std::to_string(info.courant) + " > " +
            std::to_string(tc_.courant_max) + " at t = " + std::to_string(t) +
            " s: " + describeFastest());

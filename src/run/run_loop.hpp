@@ -103,7 +103,8 @@ class RunLoop {
   const TimeConfig& tc_;
   const fs::path dir_;
   const double l0_;
-  const bool adapt_;
+  const bool adapt_;            // time.courant_action = "adapt"
+  const bool stop_on_courant_;  // time.courant_action = "stop"
   std::optional<Checkpoint<Dim>> resumed_;
   std::ofstream log_;
   RunState st_;

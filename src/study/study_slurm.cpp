@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <fstream>
 
-#include "case/case_loader.hpp"
+#include "case/case_error.hpp"
 #include "run/estimate.hpp"
 #include "study/study.hpp"
 #include "version.hpp"

@@ -5,6 +5,7 @@ build's version, a source outside the layers) fails naming its FILE:LINE."""
 import os
 import subprocess
 import sys
+import shutil
 import tempfile
 
 SCRIPT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts",
@@ -47,12 +48,21 @@ BAD = [
     ("src/mps/kernel.hpp", "#include \"version.hpp\"\n",
      "src/mps/kernel.hpp:1: src/mps/ includes version.hpp"),
     ("src/stray.cpp", "\n", "src/stray.cpp: a source outside the layers' folders"),
+    ("src/mps/kernel.hpp", "#include <case/loader.cpp>\n",
+     "src/mps/kernel.hpp:1: mps includes case/loader.cpp of the higher layer case"),
+    ("src/mps/kernel.hpp", "#include \"mps/../run/run.cpp\"\n",
+     "src/mps/kernel.hpp:1: \"mps/../run/run.cpp\" is not a layer-qualified path"),
+    ("src/mps/inline.inl", "#include \"case/loader.cpp\"\n",
+     "src/mps/inline.inl:1: mps includes case/loader.cpp of the higher layer case"),
+    ("src/mps/kernel.hpp", "#include <sstream>\n",
+     "src/mps/kernel.hpp:1: src/mps/ includes <sstream>"),
 ]
 
 
 def main():
     failures = 0
-    rc, out = run(tree(CLEAN))
+    roots = [tree(CLEAN)]
+    rc, out = run(roots[0])
     if rc != 0:
         print(f"FAIL: the clean tree was refused:\n{out}")
         failures += 1
@@ -60,10 +70,13 @@ def main():
         files = dict(CLEAN)
         files[path] = text
         root = tree(files)
+        roots.append(root)
         rc, out = run(root)
         if rc != 1 or expected not in out.replace(root + "/", ""):
             print(f"FAIL: {path} with {text!r}: exit {rc}, expected {expected!r} in:\n{out}")
             failures += 1
+    for root in roots:
+        shutil.rmtree(root, ignore_errors=True)
     print(f"{1 + len(BAD) - failures} passed, {failures} failed")
     return 1 if failures else 0
 
