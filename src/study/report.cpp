@@ -19,12 +19,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string shellQuote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
 /// SPEC §3's site: GreenWaterConfig's defaults, the event (h0, resolution) and the protection
 /// apart. A run whose [green_water] differs in one of them is a site variant.
 nlohmann::ordered_json siteDefaults() {

@@ -104,6 +104,9 @@ double loggedTime(const std::filesystem::path& log);
 /// greenmps itself, for child runs and scripts: `given` when not empty, else /proc/self/exe.
 std::string greenmpsExecutable(const std::string& given);
 
+/// `s` as one word for the shell: in single quotes, each ' written as '\''.
+std::string shellQuote(const std::string& s);
+
 /// The members selected by glob patterns (all when empty), in matrix order.
 std::vector<std::size_t> selectMembers(const Study& study, const std::vector<std::string>& only);
 

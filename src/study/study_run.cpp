@@ -133,6 +133,12 @@ void writeManifest(const Study& study, const std::vector<CaseConfig>& configs,
 
 }  // namespace
 
+std::string shellQuote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
 std::string greenmpsExecutable(const std::string& given) {
   if (!given.empty()) return given;
   std::error_code ec;

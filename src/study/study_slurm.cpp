@@ -17,12 +17,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string shellQuote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
 std::string slurmTime(double seconds) {
   const long s = std::max(600L, static_cast<long>(std::ceil(seconds / 60.0)) * 60L);
   char buf[32];
