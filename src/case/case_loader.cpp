@@ -21,9 +21,7 @@ namespace greenmps {
 
 namespace {
 
-using toml_reader::atLeast;
 using toml_reader::formatPoint;
-using toml_reader::greaterThan;
 using toml_reader::in;
 using toml_reader::inQuotes;
 using toml_reader::Origins;
